@@ -1,0 +1,5 @@
+"""Beam elements and cross-sections."""
+
+from . import sections
+
+__all__ = ["sections"]

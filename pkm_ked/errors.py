@@ -1,0 +1,114 @@
+"""Typed exceptions of pkm_ked.
+
+Every error that a user can cause says where (file, line, column, YAML path), what was
+expected, what was found, and a hint. The CLI prints ``str(err)`` and exits 2; it never
+shows a traceback for these.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+__all__ = ["PkmKedError", "ModelError", "ModelIssue", "KinematicsError", "SolverError"]
+
+
+class PkmKedError(Exception):
+    """Base class of every error pkm_ked raises on purpose."""
+
+
+@dataclass(frozen=True)
+class ModelIssue:
+    """One problem found in a robot description.
+
+    ``path`` is the YAML path as a dotted string (``limbs[0].joints[2].springs.k_u``);
+    ``line`` and ``column`` are 1-based, or None when the node has no position
+    (a value built in Python rather than read from a file).
+    """
+
+    message: str
+    path: str = ""
+    file: str | None = None
+    line: int | None = None
+    column: int | None = None
+    expected: str | None = None
+    got: str | None = None
+    hint: str | None = None
+
+    def location(self) -> str:
+        where = self.file or "<robot>"
+        if self.line is not None:
+            where += f":{self.line}"
+            if self.column is not None:
+                where += f":{self.column}"
+        return where
+
+    def __str__(self) -> str:
+        head = self.location()
+        if self.path:
+            head += f": {self.path}"
+        parts = [f"{head}: {self.message}"]
+        if self.expected is not None:
+            parts.append(f"    expected: {self.expected}")
+        if self.got is not None:
+            parts.append(f"    got:      {self.got}")
+        if self.hint:
+            parts.append(f"    hint:     {self.hint}")
+        return "\n".join(parts)
+
+
+class ModelError(PkmKedError, ValueError):
+    """A robot description (file or Python object) is invalid.
+
+    Carries every problem found (``issues``), not just the first; the first one's fields are
+    mirrored as attributes (``file``, ``line``, ``column``, ``path``, ``expected``, ``got``,
+    ``hint``) for convenience.
+    """
+
+    def __init__(self, issues: list[ModelIssue] | ModelIssue | str, **fields):
+        if isinstance(issues, str):
+            issues = [ModelIssue(message=issues, **fields)]
+        elif isinstance(issues, ModelIssue):
+            issues = [issues]
+        if not issues:
+            raise ValueError("ModelError needs at least one issue")
+        self.issues: list[ModelIssue] = list(issues)
+        first = self.issues[0]
+        self.file = first.file
+        self.line = first.line
+        self.column = first.column
+        self.path = first.path
+        self.expected = first.expected
+        self.got = first.got
+        self.hint = first.hint
+        n = len(self.issues)
+        head = f"{n} problem{'s' if n > 1 else ''} in the robot description"
+        super().__init__(head + ":\n" + "\n".join(str(i) for i in self.issues))
+
+
+class KinematicsError(PkmKedError, ValueError):
+    """A pose is unreachable or singular.
+
+    ``limb`` names the limb, ``constraint`` the violated condition (for example
+    ``"|C_iB_i| = l has no real solution"``), ``pose`` the requested coordinates (SI).
+    """
+
+    def __init__(self, message: str, *, limb: str | None = None, constraint: str | None = None,
+                 pose: dict | None = None, hint: str | None = None):
+        self.limb = limb
+        self.constraint = constraint
+        self.pose = dict(pose or {})
+        self.hint = hint
+        text = message
+        if limb is not None:
+            text = f"limb {limb!r}: {text}"
+        if constraint:
+            text += f"\n    constraint: {constraint}"
+        if self.pose:
+            text += "\n    pose:       " + ", ".join(f"{k}={v:.6g}" for k, v in self.pose.items())
+        if hint:
+            text += f"\n    hint:       {hint}"
+        super().__init__(text)
+
+
+class SolverError(PkmKedError, RuntimeError):
+    """A solve failed: singular stiffness (a mechanism), a non-finite result, or no convergence."""
