@@ -1,0 +1,96 @@
+"""The state of a robot at one pose: what kinematics computes and assembly consumes.
+
+All vectors in the base frame unless the name says otherwise; SI units. Built by
+:func:`pkm_ked.kinematics.solve_pose`; immutable.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["JointState", "LinkState", "LimbState", "Pose"]
+
+
+@dataclass(frozen=True)
+class JointState:
+    """One joint at the pose.
+
+    ``R_base_parent``: the joint frame before its motion (parent side) -> base.
+    ``R_base_child``: after its motion (child side) -> base.
+    ``R_base_spring``: the frame its lumped springs act in (per ``Joint.spring_frame``; for a U
+    joint the intermediate frame, after the first rotation, in which both axes are coordinate
+    axes). ``q``: joint variables (P: (1,) m; R: (1,) rad; U: (2,) rad; S: (3,) rotation vector
+    of child relative to parent, rad; fixed: (0,)).
+    """
+
+    key: str
+    type: str
+    p_base: np.ndarray
+    R_base_parent: np.ndarray
+    R_base_child: np.ndarray
+    R_base_spring: np.ndarray
+    q: np.ndarray
+
+
+@dataclass(frozen=True)
+class LinkState:
+    """One link at the pose: from the centre of the joint before it to the joint after it.
+
+    ``R_base_link``: for an elastic link, its element frame (x along the beam, start to end);
+    for a rigid link, the child frame of the joint before it (its inertia's frame).
+    """
+
+    key: str
+    p_base_start: np.ndarray
+    p_base_end: np.ndarray
+    R_base_link: np.ndarray
+
+    @property
+    def length(self) -> float:
+        return float(np.linalg.norm(self.p_base_end - self.p_base_start))
+
+
+@dataclass(frozen=True)
+class LimbState:
+    """A limb at the pose. ``R_base_limb`` is the limb frame (columns u, v, w)."""
+
+    name: str
+    joints: tuple[JointState, ...]
+    links: tuple[LinkState, ...]
+    R_base_limb: np.ndarray
+
+
+@dataclass(frozen=True)
+class Pose:
+    """A solved pose.
+
+    ``coords``: all six platform coordinates by name (independent and dependent), SI.
+    ``p_base_platform``, ``R_base_platform``: the platform frame in the base frame.
+    ``p_base_reference``: the platform reference point, base frame.
+    ``closure_residual``: max loop-closure error after the solve (m or rad).
+    """
+
+    robot_name: str
+    coords: dict
+    independent: dict
+    p_base_platform: np.ndarray
+    R_base_platform: np.ndarray
+    p_base_reference: np.ndarray
+    limbs: tuple[LimbState, ...]
+    closure_residual: float = 0.0
+    branch: str = ""
+
+    def joint(self, key: str) -> JointState:
+        for limb in self.limbs:
+            for j in limb.joints:
+                if j.key == key:
+                    return j
+        raise KeyError(f"no joint {key!r} at this pose")
+
+    def limb(self, name: str) -> LimbState:
+        for limb in self.limbs:
+            if limb.name == name:
+                return limb
+        raise KeyError(f"no limb {name!r} at this pose")
