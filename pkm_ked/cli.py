@@ -1,43 +1,36 @@
 """The ``pkm-ked`` command line. It prints; the library does not.
 
-Every command turns a :class:`pkm_ked.errors.PkmKedError` into a message on stderr and
-exit code 2: no traceback reaches the user for an error the user caused.
+Commands live in :mod:`pkm_ked.commands` (one module per area, each with
+``register(app)``). Every command turns a :class:`pkm_ked.errors.PkmKedError` into a message
+on stderr and exit code 2: no traceback reaches the user for an error the user caused.
 """
 
 from __future__ import annotations
 
+import importlib
 import sys
-from functools import wraps
 
 import typer
 
-from .errors import PkmKedError
-
-app = typer.Typer(add_completion=False, no_args_is_help=True,
+app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   help="Kineto-elastodynamics of parallel kinematic machines.")
 
+#: command modules, in the order their commands appear in --help
+COMMAND_MODULES = ("core",)
 
-def _friendly(func):
-    """Map the library's typed errors to exit code 2 with the message, no traceback."""
 
-    @wraps(func)
-    def wrapper(*args, **kwargs):
+def _register_all() -> None:
+    for name in COMMAND_MODULES:
         try:
-            return func(*args, **kwargs)
-        except PkmKedError as err:
-            typer.echo(f"error: {err}", err=True)
-            raise typer.Exit(code=2)
+            module = importlib.import_module(f"pkm_ked.commands.{name}")
+        except ModuleNotFoundError as err:  # a module still being written: skip its commands
+            if err.name and err.name.startswith("pkm_ked.commands"):
+                continue
+            raise
+        module.register(app)
 
-    return wrapper
 
-
-@app.command()
-@_friendly
-def version():
-    """Print the package version."""
-    from . import __version__
-
-    typer.echo(__version__)
+_register_all()
 
 
 def main() -> None:  # pragma: no cover - console entry point
