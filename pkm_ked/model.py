@@ -172,6 +172,9 @@ class ElasticLink:
     element: str = "euler-bernoulli"
     #: element y axis in the start joint's child frame (None: that frame's x, see module doc)
     y_axis: np.ndarray | None = None
+    #: False when the link's weight is counted elsewhere (e.g. in a lumped platform mass):
+    #: gravity loads skip it; its mass still enters the mass matrix
+    self_weight: bool = True
 
     @property
     def n_elements(self) -> int:
