@@ -1,0 +1,268 @@
+"""Semantic checks of a validated robot file (after the schema): each returns ModelIssues.
+
+Names that must exist (materials, sections, joints), chain structure, springs on free
+directions, axes, pose coordinates, and the mobility count: the unknowns of the loop-closure
+problem (every non-closing joint variable plus the dependent pose coordinates) must equal its
+equations (S 3, U 4, R 5, fixed 6 per closing joint).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import units as U
+from ..errors import ModelIssue
+from . import schema as S
+from .expand import FlatJoint, FlatLimb, FlatLink, free_directions
+from .yaml_io import Document
+
+__all__ = ["check", "CLOSURE_EQUATIONS", "element_kinds"]
+
+#: loop-closure equations imposed by each closing joint type
+CLOSURE_EQUATIONS = {"S": 3, "U": 4, "R": 5, "fixed": 6}
+_VARIABLES = {"P": 1, "R": 1, "U": 2, "S": 3, "fixed": 0}
+
+
+def element_kinds() -> tuple[str, ...]:
+    """The beam element kinds the elements package offers."""
+    try:
+        from ..elements.beam import KINDS
+        return tuple(KINDS)
+    except Exception:  # the elements package is not importable yet
+        return ("euler-bernoulli", "timoshenko", "curvature-18")
+
+
+def _fmt(value) -> str:
+    return repr(value)
+
+
+def _names(doc: Document, spec: S.RobotFile) -> list[ModelIssue]:
+    out = []
+    for name, m in spec.materials.items():
+        if not -1.0 < m.nu < 0.5:
+            out.append(doc.issue(("materials", name, "nu"), "Poisson's ratio out of range",
+                                 expected="-1 < nu < 0.5", got=_fmt(m.nu)))
+    seen = {}
+    for k, p in enumerate(spec.payloads):
+        if p.name in seen:
+            out.append(doc.issue(("payloads", k, "name"), f"duplicate payload name {p.name!r}",
+                                 expected="unique payload names",
+                                 got=f"{p.name!r} again (first payloads[{seen[p.name]}])"))
+        seen.setdefault(p.name, k)
+    return out
+
+
+def _link(doc: Document, spec: S.RobotFile, link: FlatLink) -> list[ModelIssue]:
+    out = []
+    e = link.spec.elastic
+    if e is None:
+        return out
+    p = link.path + ("elastic",)
+    if e.material not in spec.materials:
+        out.append(doc.issue(p + ("material",), f"unknown material {e.material!r}",
+                             expected="one of " + (", ".join(spec.materials) or "(no materials "
+                             "defined)"), got=repr(e.material),
+                             hint="define it under materials:"))
+    names = [e.section] if e.section is not None else list(e.sections or [])
+    for k, name in enumerate(names):
+        if name not in spec.sections:
+            where = p + (("section",) if e.section is not None else ("sections", k))
+            out.append(doc.issue(where, f"unknown section {name!r}",
+                                 expected="one of " + (", ".join(spec.sections) or
+                                                       "(no sections defined)"),
+                                 got=repr(name), hint="define it under sections:"))
+    if e.element not in element_kinds():
+        out.append(doc.issue(p + ("element",), f"unknown element kind {e.element!r}",
+                             expected="one of " + ", ".join(element_kinds()),
+                             got=repr(e.element)))
+    if e.y_axis is not None and not np.linalg.norm(e.y_axis) > 0:
+        out.append(doc.issue(p + ("y_axis",), "y_axis must be a non-zero vector",
+                             expected="a non-zero vector", got=repr(list(e.y_axis))))
+    return out
+
+
+def _joint(doc: Document, j: FlatJoint, closing: bool) -> list[ModelIssue]:
+    out = []
+    if j.type == "U" and j.axis is not None and j.axis2 is not None:
+        if abs(float(np.dot(j.axis, j.axis2))) > 0.5:
+            out.append(doc.issue(j.path + (j.axis_keys[1],), "the two axes of a U joint must be "
+                                 "perpendicular", expected=f"an axis other than ±{list(j.axis)}",
+                                 got=repr(list(j.axis2))))
+    if j.actuated and closing:
+        out.append(doc.issue(j.path + ("actuated",), "the closing joint cannot be actuated",
+                             expected="actuated: false on the last joint of a chain", got="true"))
+    free = free_directions(j.type, j.axis, j.axis2, j.actuated)
+    for d in ("tx", "ty", "tz", "rx", "ry", "rz"):
+        value = getattr(j.springs, d)
+        if value is not None and d in free:
+            axis = f" with axis {list(j.axis)}" if j.axis is not None else ""
+            out.append(doc.issue(
+                j.springs_path + (d,), f"{d} is free on a{'n' if j.type in 'RSU' else ''} "
+                f"{j.type} joint{axis}: it cannot carry a spring",
+                expected="springs only on the directions the joint does not free "
+                f"(free: {', '.join(sorted(free))})", got=f"{d}: {value:g} (SI)",
+                hint="remove this spring; a free direction has no stiffness"))
+    return out
+
+
+def _limb(doc: Document, spec: S.RobotFile, limb: FlatLimb) -> list[ModelIssue]:
+    out = []
+    chain_path = limb.path + ("chain",)
+    for k, item in enumerate(spec.limbs[limb.path[1]].chain):
+        want = "joint" if k % 2 == 0 else "link"
+        got = "joint" if item.joint is not None else "link"
+        if got != want:
+            out.append(doc.issue(chain_path + (k,), f"chain[{k}] is a {got}; a chain alternates "
+                                 "joint, link, joint, ..., joint", expected=f"a {want}",
+                                 got=f"a {got}", hint="links sit between two joints"))
+            return out
+    chain = spec.limbs[limb.path[1]].chain
+    if chain[-1].joint is None:
+        out.append(doc.issue(chain_path + (len(chain) - 1,), "a chain must end with a joint "
+                             "(the joint that closes the loop at the platform)",
+                             expected="a joint as the last chain entry", got="a link"))
+        return out
+    joints = limb.joints
+    last = joints[-1]
+    if last.type == "P":
+        out.append(doc.issue(last.path + ("type",), "a prismatic joint cannot close a loop",
+                             expected="S, U, R, fixed or composite_S as the last joint",
+                             got="P", hint="add a link and a closing joint after it"))
+    seen: dict[str, tuple] = {}
+    for j in joints:
+        if j.name in seen:
+            out.append(doc.issue(j.path + ("name",), f"duplicate joint name {j.name!r} in limb "
+                                 f"{limb.name!r}", expected="unique joint names within a limb",
+                                 got=f"{j.name!r} again", hint="composite_S also defines "
+                                 "<name>_R"))
+        seen.setdefault(j.name, j.path)
+    lseen: set[str] = set()
+    for link in limb.links:
+        if link.spec.name in lseen:
+            out.append(doc.issue(link.path + ("name",), f"duplicate link name "
+                                 f"{link.spec.name!r} in limb {limb.name!r}",
+                                 expected="unique link names within a limb",
+                                 got=f"{link.spec.name!r} again"))
+        lseen.add(link.spec.name)
+        out += _link(doc, spec, link)
+    for k, j in enumerate(joints):
+        out += _joint(doc, j, k == len(joints) - 1)
+    if limb.frame_joint is not None and limb.frame_joint not in seen:
+        out.append(doc.issue(limb.path + ("frame_joint",), f"unknown joint "
+                             f"{limb.frame_joint!r}", expected="one of " + ", ".join(seen),
+                             got=repr(limb.frame_joint)))
+    return out
+
+
+def _limb_names(doc: Document, spec: S.RobotFile, limbs: list[FlatLimb]) -> list[ModelIssue]:
+    out = []
+    for i, ls in enumerate(spec.limbs):
+        if (ls.name is None) == (ls.pattern is None):
+            out.append(doc.issue(("limbs", i), "a limb has a name or a pattern",
+                                 expected="exactly one of name, pattern",
+                                 got="both" if ls.name else "neither"))
+        if ls.pattern is not None and len(ls.pattern.names) != len(ls.pattern.rotate_z):
+            out.append(doc.issue(("limbs", i, "pattern", "rotate_z"), "one rotation per name",
+                                 expected=f"{len(ls.pattern.names)} angles (as many as names)",
+                                 got=f"{len(ls.pattern.rotate_z)} angles"))
+    seen: dict[str, int] = {}
+    for limb in limbs:
+        if limb.name in seen:
+            out.append(doc.issue(limb.path + ("name",) if spec.limbs[limb.path[1]].name
+                                 else limb.path + ("pattern", "names"),
+                                 f"duplicate limb name {limb.name!r}",
+                                 expected="unique limb names", got=f"{limb.name!r} again"))
+        seen.setdefault(limb.name, limb.path[1])
+    if len(limbs) < 2:
+        out.append(doc.issue(("limbs",), "a parallel machine needs at least 2 limbs",
+                             expected=">= 2 limbs", got=f"{len(limbs)} limb(s)"))
+    return out
+
+
+def pose_values(doc: Document, spec: S.RobotFile) -> tuple[dict, list[ModelIssue]]:
+    """Independent coordinates as {name: (kind, lower, upper, home)} in SI, and issues."""
+    out: list[ModelIssue] = []
+    pose = spec.pose
+    names = list(pose.position) + list(pose.angles)
+    for k, n in enumerate(names):
+        if n in names[:k]:
+            part = ("position", k) if k < 3 else ("angles", k - 3)
+            out.append(doc.issue(("pose",) + part, f"duplicate pose coordinate name {n!r}",
+                                 expected="six distinct names", got=f"{n!r} twice"))
+    values = {}
+    for n, c in pose.independent.items():
+        p = ("pose", "independent", n)
+        if n not in names:
+            out.append(doc.issue(p, f"unknown pose coordinate {n!r}",
+                                 expected="one of " + ", ".join(names), got=repr(n),
+                                 hint="independent coordinates are named in position/angles"))
+            continue
+        kind = "length" if n in pose.position else "angle"
+        dim = U.LENGTH if kind == "length" else U.ANGLE
+        parsed = []
+        for sub, raw in ((("range", 0), c.range[0]), (("range", 1), c.range[1]),
+                         (("home",), c.home)):
+            try:
+                parsed.append(U.to_si(raw, dim))
+            except U.UnitError as err:
+                out.append(doc.issue(p + sub, f"{n}: {err.message}", expected=err.expected,
+                                     got=err.got, hint=err.hint))
+                parsed.append(None)
+        lo, hi, home = parsed
+        if lo is not None and hi is not None and not lo < hi:
+            out.append(doc.issue(p + ("range",), f"empty range for {n}",
+                                 expected="[lower, upper] with lower < upper",
+                                 got=repr(list(c.range))))
+        elif None not in parsed and not lo <= home <= hi:
+            out.append(doc.issue(p + ("home",), f"home of {n} outside its range",
+                                 expected=f"{c.range[0]} <= home <= {c.range[1]}",
+                                 got=repr(c.home)))
+        values[n] = (kind, lo, hi, home)
+    if len(pose.independent) == 0:
+        out.append(doc.issue(("pose", "independent"), "no independent pose coordinate",
+                             expected="at least one coordinate the user sets", got="{}"))
+    return values, out
+
+
+def _mobility(doc: Document, spec: S.RobotFile, limbs: list[FlatLimb]) -> list[ModelIssue]:
+    unknowns = 0
+    equations = 0
+    parts = []
+    for limb in limbs:
+        joints = limb.joints
+        if not joints or joints[-1].type not in CLOSURE_EQUATIONS:
+            return []  # reported by the chain checks
+        n = sum(_VARIABLES[j.type] for j in joints[:-1])
+        e = CLOSURE_EQUATIONS[joints[-1].type]
+        unknowns += n
+        equations += e
+        parts.append(f"{limb.name}: {n} joint variables, {joints[-1].type} closing "
+                     f"{e} equations")
+    names = list(spec.pose.position) + list(spec.pose.angles)
+    dependent = [n for n in names if n not in spec.pose.independent]
+    unknowns += len(dependent)
+    if unknowns != equations:
+        return [doc.issue(("limbs",), "mobility mismatch: the loop-closure problem is not "
+                          "square", expected=f"joint variables + dependent pose coordinates "
+                          f"== closure equations ({equations})",
+                          got=f"{unknowns - len(dependent)} joint variables + {len(dependent)} "
+                          f"dependent coordinates ({', '.join(dependent) or 'none'}) = "
+                          f"{unknowns}; " + "; ".join(parts),
+                          hint="too few unknowns: make a pose coordinate dependent or free a "
+                          "joint; too many: make one independent" )]
+    return []
+
+
+def check(doc: Document, spec: S.RobotFile, limbs: list[FlatLimb]) -> list[ModelIssue]:
+    """Every semantic issue of the file (empty when it is consistent)."""
+    out = _names(doc, spec) + _limb_names(doc, spec, limbs)
+    done = set()
+    for limb in limbs:
+        if limb.path in done:  # pattern copies share their chain: check it once
+            continue
+        done.add(limb.path)
+        out += _limb(doc, spec, limb)
+    out += pose_values(doc, spec)[1]
+    if not any(i.path.startswith("limbs") for i in out):
+        out += _mobility(doc, spec, limbs)
+    return out

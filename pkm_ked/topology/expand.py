@@ -1,0 +1,171 @@
+"""Limb patterns and composite joints expanded into plain chains, keeping each item's YAML path.
+
+A pattern limb becomes one limb per name, its ``mount`` rotated by ``rotate_z`` about the base
+z axis and its ``platform_origin`` about the platform z axis. A ``composite_S`` joint becomes an
+R joint ``<name>_R``, its short link and a U joint ``<name>`` placed ``offset`` along the R axis.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import schema as S
+
+__all__ = ["FlatJoint", "FlatLink", "FlatLimb", "expand_limbs", "free_directions",
+           "rz", "rpy_from_matrix", "rotate_origin_z"]
+
+
+@dataclass
+class FlatJoint:
+    """A joint after expansion. ``path`` is the YAML path of its mapping."""
+
+    name: str
+    type: str
+    origin: S.OriginSpec
+    axis: tuple | None
+    axis2: tuple | None
+    actuated: bool
+    springs: S.Springs
+    spring_frame: str
+    initial: tuple
+    path: tuple
+    springs_path: tuple
+    #: the file keys of axis and axis2 (a composite_S's U uses axis2 and axis3)
+    axis_keys: tuple = ("axis", "axis2")
+
+
+@dataclass
+class FlatLink:
+    spec: S.LinkSpec
+    path: tuple
+
+
+@dataclass
+class FlatLimb:
+    name: str
+    mount: S.OriginSpec
+    platform_origin: S.OriginSpec
+    frame_joint: str | None
+    #: alternating FlatJoint, FlatLink, ..., as in the file (structure checked separately)
+    items: list = field(default_factory=list)
+    path: tuple = ()
+
+    @property
+    def joints(self) -> list[FlatJoint]:
+        return [i for i in self.items if isinstance(i, FlatJoint)]
+
+    @property
+    def links(self) -> list[FlatLink]:
+        return [i for i in self.items if isinstance(i, FlatLink)]
+
+
+def rz(a: float) -> np.ndarray:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _rpy_matrix(rpy) -> np.ndarray:
+    r, p, y = rpy
+    Rx = np.array([[1, 0, 0], [0, math.cos(r), -math.sin(r)], [0, math.sin(r), math.cos(r)]])
+    Ry = np.array([[math.cos(p), 0, math.sin(p)], [0, 1, 0], [-math.sin(p), 0, math.cos(p)]])
+    return rz(y) @ Ry @ Rx
+
+
+def rpy_from_matrix(R: np.ndarray) -> tuple[float, float, float]:
+    """URDF roll, pitch, yaw of R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    pitch = math.atan2(-R[2, 0], math.hypot(R[0, 0], R[1, 0]))
+    if abs(math.cos(pitch)) < 1e-12:  # gimbal lock: put everything into yaw
+        return 0.0, pitch, math.atan2(-R[0, 1], R[1, 1])
+    return math.atan2(R[2, 1], R[2, 2]), pitch, math.atan2(R[1, 0], R[0, 0])
+
+
+def rotate_origin_z(o: S.OriginSpec, a: float) -> S.OriginSpec:
+    """``o`` premultiplied by a rotation ``a`` (rad) about z: xyz and orientation."""
+    xyz = tuple(float(v) for v in rz(a) @ np.asarray(o.xyz))
+    if o.rpy[0] == 0.0 and o.rpy[1] == 0.0:
+        rpy = (0.0, 0.0, o.rpy[2] + a)  # exact for the common case
+    else:
+        rpy = rpy_from_matrix(rz(a) @ _rpy_matrix(o.rpy))
+    return S.OriginSpec(xyz=xyz, rpy=rpy)
+
+
+def _axis_name(axis) -> str:
+    return "xyz"[int(np.argmax(np.abs(axis)))]
+
+
+def free_directions(joint_type: str, axis, axis2, actuated: bool) -> set[str]:
+    """Directions (tx ... rz) the joint type frees, in its spring frame; the actuated
+    direction is locked, so not free."""
+    if joint_type == "P":
+        free = {"t" + _axis_name(axis)}
+    elif joint_type == "R":
+        free = {"r" + _axis_name(axis)}
+    elif joint_type == "U":
+        free = {"r" + _axis_name(axis), "r" + _axis_name(axis2)}
+    elif joint_type == "S":
+        free = {"rx", "ry", "rz"}
+    else:
+        free = set()
+    if actuated and joint_type in ("P", "R"):
+        free = set()
+    return free
+
+
+def _initial(value) -> tuple:
+    if value is None:
+        return ()
+    if isinstance(value, (tuple, list)):
+        return tuple(float(v) for v in value)
+    return (float(value),)
+
+
+def _flat_items(chain: list[S.ChainItem], path: tuple) -> list:
+    items: list = []
+    for k, item in enumerate(chain):
+        p = path + (k,)
+        if item.link is not None:
+            items.append(FlatLink(item.link, p + ("link",)))
+            continue
+        j = item.joint
+        jp = p + ("joint",)
+        if isinstance(j, S.JointCompositeS):
+            init = _initial(j.initial)
+            items.append(FlatJoint(
+                name=f"{j.name}_R", type="R", origin=j.origin, axis=j.axis, axis2=None,
+                actuated=False, springs=j.springs_R, spring_frame=j.spring_frame,
+                initial=init[:1], path=jp, springs_path=jp + ("springs_R",)))
+            items.append(FlatLink(j.link, jp + ("link",)))
+            offset = tuple(j.offset * c for c in j.axis)
+            items.append(FlatJoint(
+                name=j.name, type="U", origin=S.OriginSpec(xyz=offset), axis=j.axis2,
+                axis2=j.axis3, actuated=False, springs=j.springs, spring_frame=j.spring_frame,
+                initial=init[1:], path=jp, springs_path=jp + ("springs",),
+                axis_keys=("axis2", "axis3")))
+            continue
+        items.append(FlatJoint(
+            name=j.name, type=j.type, origin=j.origin, axis=getattr(j, "axis", None),
+            axis2=getattr(j, "axis2", None), actuated=getattr(j, "actuated", False),
+            springs=j.springs, spring_frame=j.spring_frame,
+            initial=_initial(getattr(j, "initial", None)), path=jp,
+            springs_path=jp + ("springs",)))
+    return items
+
+
+def expand_limbs(limbs: list[S.LimbSpec]) -> list[FlatLimb]:
+    """Every limb of the file, patterns and composite joints expanded."""
+    out = []
+    for i, spec in enumerate(limbs):
+        path = ("limbs", i)
+        items = _flat_items(spec.chain, path + ("chain",))
+        if spec.pattern is None:
+            out.append(FlatLimb(spec.name or "", spec.mount, spec.platform_origin,
+                                spec.frame_joint, items, path))
+            continue
+        for name, a in zip(spec.pattern.names, spec.pattern.rotate_z):
+            out.append(FlatLimb(name, rotate_origin_z(spec.mount, a),
+                                rotate_origin_z(spec.platform_origin, a),
+                                spec.frame_joint, list(items), path))
+    return out

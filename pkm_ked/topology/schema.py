@@ -1,0 +1,428 @@
+"""The robot file's schema: pydantic v2 models, one per YAML mapping (see docs/robot_file.md).
+
+Validation parses every quantity to SI (:mod:`pkm_ked.units`) and checks its dimension and
+sign; unknown keys are errors (``extra="forbid"``); joints and sections are discriminated
+unions on ``type`` and ``shape``. Checks that need more than one field (names that must
+exist, mobility, springs on free directions) are in :mod:`pkm_ked.topology.checks`.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal, Union
+
+import numpy as np
+from pydantic import (AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field,
+                      WithJsonSchema, model_validator)
+from pydantic_core import PydanticCustomError
+
+from .. import units as U
+
+__all__ = ["RobotFile", "Joint", "JointP", "JointR", "JointU", "JointS", "JointFixed",
+           "JointCompositeS", "LinkSpec", "ChainItem", "LimbSpec", "Springs", "OriginSpec"]
+
+
+# ----------------------------------------------------------------------------- quantities
+
+def _quantity(dim: U.Dim, *, positive: bool = False, nonnegative: bool = False):
+    """An annotated float field that reads a quantity of dimension ``dim`` to SI."""
+
+    def parse(value):
+        try:
+            x = U.to_si(value, dim)
+        except U.UnitError as err:
+            raise PydanticCustomError("quantity", "{message}", {
+                "message": err.message, "expected": err.expected or "", "got": err.got or "",
+                "hint": err.hint or ""}) from None
+        if positive and not x > 0:
+            raise PydanticCustomError("quantity", "{message}", {
+                "message": "must be positive", "expected": f"a {U.format_dim(dim)} > 0",
+                "got": repr(value), "hint": ""})
+        if nonnegative and not x >= 0:
+            raise PydanticCustomError("quantity", "{message}", {
+                "message": "must not be negative", "expected": f"a {U.format_dim(dim)} >= 0",
+                "got": repr(value), "hint": ""})
+        return x
+
+    desc = f"{U.format_dim(dim)}: a number (SI) or a string '<number> <unit>'"
+    if positive:
+        desc += ", > 0"
+    elif nonnegative:
+        desc += ", >= 0"
+    schema = {"anyOf": [{"type": "number"}, {"type": "string"}], "description": desc}
+    return Annotated[float, BeforeValidator(parse), WithJsonSchema(schema)]
+
+
+Length = _quantity(U.LENGTH)
+PosLength = _quantity(U.LENGTH, positive=True)
+NonNegLength = _quantity(U.LENGTH, nonnegative=True)
+Angle = _quantity(U.ANGLE)
+PosMass = _quantity(U.MASS, positive=True)
+NonNegMass = _quantity(U.MASS, nonnegative=True)
+Stiffness = _quantity(U.STIFFNESS, positive=True)
+RotStiffness = _quantity(U.ROT_STIFFNESS, positive=True)
+PosPressure = _quantity(U.PRESSURE, positive=True)
+NonNegDensity = _quantity(U.DENSITY, nonnegative=True)
+Acceleration = _quantity(U.ACCELERATION)
+NonNegInertia = _quantity(U.INERTIA, nonnegative=True)
+PosArea = _quantity(U.LENGTH**2, positive=True)
+PosSecondMoment = _quantity(U.LENGTH**4, positive=True)
+Number = _quantity(U.DIMENSIONLESS)
+#: a pose coordinate's value: its dimension (length or angle) follows from its name
+RawQuantity = Annotated[Union[float, str], WithJsonSchema(
+    {"anyOf": [{"type": "number"}, {"type": "string"}],
+     "description": "length or angle, by the coordinate it belongs to"})]
+
+Vec3Length = tuple[Length, Length, Length]
+Vec3Angle = tuple[Angle, Angle, Angle]
+Vec3Accel = tuple[Acceleration, Acceleration, Acceleration]
+
+_AXES = {"x": (1, 0, 0), "y": (0, 1, 0), "z": (0, 0, 1)}
+
+
+def _axis_before(value):
+    """``"x"``, ``"-z"`` ... as vectors; lists pass through."""
+    if isinstance(value, str):
+        v = value.strip().lower()
+        sign = -1.0 if v.startswith("-") else 1.0
+        v = v.lstrip("+-")
+        if v in _AXES:
+            return tuple(sign * c for c in _AXES[v])
+        raise PydanticCustomError("axis", "{message}", {
+            "message": f"unknown axis {value!r}", "expected": "x, y, z, -x, -y, -z or a "
+            "list of 3 numbers", "got": repr(value), "hint": ""})
+    return value
+
+
+def _axis_after(v):
+    a = np.asarray(v, dtype=float)
+    hits = np.flatnonzero(np.abs(a) > 1e-12)
+    if not (len(hits) == 1 and abs(abs(a[hits[0]]) - 1.0) < 1e-12):
+        raise PydanticCustomError("axis", "{message}", {
+            "message": "an axis must be a unit coordinate axis of the joint frame",
+            "expected": "±[1,0,0], ±[0,1,0] or ±[0,0,1] (or x, y, z, -x, ...)",
+            "got": repr(list(v)), "hint": "rotate the joint's origin (rpy) so that its axis "
+            "is a coordinate axis"})
+    return tuple(float(c) for c in v)
+
+
+Axis = Annotated[tuple[float, float, float], BeforeValidator(_axis_before),
+                 AfterValidator(_axis_after)]
+
+
+def _inertia_err(message, expected, got, hint=""):
+    return PydanticCustomError("inertia", "{message}", {
+        "message": message, "expected": expected, "got": got, "hint": hint})
+
+
+def _inertia_before(v):
+    """3 numbers (principal, about the CoM) or a 3x3 matrix: symmetric, PSD, triangle rule."""
+    shape_msg = "3 quantities (diagonal) or a 3x3 matrix, kg*m^2"
+    if not isinstance(v, (list, tuple)) or len(v) != 3:
+        raise _inertia_err("inertia must be 3 numbers or a 3x3 matrix", shape_msg, repr(v))
+    try:
+        if all(isinstance(r, (list, tuple)) for r in v):
+            if any(len(r) != 3 for r in v):
+                raise _inertia_err("inertia must be 3 numbers or a 3x3 matrix", shape_msg, repr(v))
+            I = np.array([[U.to_si(x, U.INERTIA) for x in r] for r in v])
+        else:
+            I = np.diag([U.to_si(x, U.INERTIA) for x in v])
+    except U.UnitError as err:
+        raise _inertia_err(err.message, err.expected or shape_msg, err.got or repr(v),
+                           err.hint or "") from None
+    if not np.allclose(I, I.T, rtol=1e-9, atol=1e-12 * max(1.0, np.abs(I).max())):
+        raise _inertia_err("the inertia matrix is not symmetric", "I[i][j] == I[j][i]", repr(v))
+    w = np.linalg.eigvalsh(I)
+    scale = max(1.0, float(np.abs(w).max()))
+    if w.min() < -1e-12 * scale or w.sum() - 2 * w.max() < -1e-9 * scale:
+        raise _inertia_err("not the inertia of a physical body", "positive semi-definite "
+                           "principal moments obeying the triangle inequality (I1 + I2 >= I3)",
+                           f"{v!r}, principal moments {[float(x) for x in w]!r}",
+                           "inertia is about the centre of mass, in kg*m^2")
+    return I.tolist()
+
+
+Inertia = Annotated[list[list[float]], BeforeValidator(_inertia_before), WithJsonSchema(
+    {"description": "kg*m^2 about the centre of mass: 3 quantities (diagonal) or a 3x3 matrix",
+     "type": "array", "minItems": 3, "maxItems": 3})]
+
+
+class Base(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+# ------------------------------------------------------------------------ file-level parts
+
+class Assumed(Base):
+    """One assumed value: where it is used, what it is, why."""
+
+    path: str
+    value: Any = None
+    reason: str
+
+
+class Source(Base):
+    citation: str
+    assumed: list[Assumed] = []
+    notes: Union[str, list[str]] = ""
+
+
+class MaterialSpec(Base):
+    E: PosPressure
+    nu: Number
+    rho: NonNegDensity
+    G: PosPressure | None = None
+
+
+class Circle(Base):
+    shape: Literal["circle"]
+    diameter: PosLength
+
+
+class Tube(Base):
+    shape: Literal["tube"]
+    outer_diameter: PosLength
+    inner_diameter: NonNegLength
+
+
+class Rectangle(Base):
+    shape: Literal["rectangle"]
+    width: PosLength
+    height: PosLength
+
+
+class HollowRectangle(Base):
+    shape: Literal["hollow_rectangle"]
+    width: PosLength
+    height: PosLength
+    wall: PosLength
+
+
+class General(Base):
+    shape: Literal["general"]
+    A: PosArea
+    Iy: PosSecondMoment
+    Iz: PosSecondMoment
+    J: PosSecondMoment
+    shear_factor_y: Number | None = None
+    shear_factor_z: Number | None = None
+
+
+SectionSpec = Annotated[Union[Circle, Tube, Rectangle, HollowRectangle, General],
+                        Field(discriminator="shape")]
+
+
+class PlatformSpec(Base):
+    """The rigid moving platform, platform frame: kg, m, kg*m^2 about the centre of mass."""
+
+    mass: PosMass
+    center_of_mass: Vec3Length = (0.0, 0.0, 0.0)
+    inertia: Inertia
+    reference_point: Vec3Length = (0.0, 0.0, 0.0)
+
+
+class PayloadSpec(Base):
+    name: str
+    mass: PosMass
+    center_of_mass: Vec3Length
+    inertia: Inertia = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+
+
+class Coordinate(Base):
+    """An independent pose coordinate: range [lower, upper] and home (length or angle)."""
+
+    range: tuple[RawQuantity, RawQuantity]
+    home: RawQuantity
+
+
+class PoseSpecFile(Base):
+    convention: Literal["ZXZ", "XYZ"]
+    position: tuple[str, str, str] = ("p_x", "p_y", "p_z")
+    angles: tuple[str, str, str]
+    independent: dict[str, Coordinate]
+
+
+class OriginSpec(Base):
+    """xyz (m) and URDF rpy (rad) relative to the previous joint's child frame."""
+
+    xyz: Vec3Length = (0.0, 0.0, 0.0)
+    rpy: Vec3Angle = (0.0, 0.0, 0.0)
+
+
+class Springs(Base):
+    """Lumped springs in the spring frame; an absent direction is rigid unless the joint frees it."""
+
+    tx: Stiffness | None = None
+    ty: Stiffness | None = None
+    tz: Stiffness | None = None
+    rx: RotStiffness | None = None
+    ry: RotStiffness | None = None
+    rz: RotStiffness | None = None
+
+
+# ------------------------------------------------------------------------------ links
+
+class RigidSpec(Base):
+    mass: NonNegMass = 0.0
+    center_of_mass: Vec3Length = (0.0, 0.0, 0.0)
+    inertia: Inertia = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+
+
+class ElasticSpec(Base):
+    material: str
+    section: str | None = None
+    sections: list[str] | None = None
+    elements: Annotated[int, Field(ge=1, le=10000)] | None = None
+    element: str = "euler-bernoulli"
+    self_weight: bool = True
+    y_axis: tuple[float, float, float] | None = None
+
+    @model_validator(mode="after")
+    def _one_section(self):
+        if (self.section is None) == (self.sections is None):
+            raise PydanticCustomError("sections", "{message}", {
+                "message": "an elastic link needs either section (with elements) or sections "
+                "(one per element)", "expected": "exactly one of section, sections",
+                "got": "both" if self.section is not None else "neither", "hint": ""})
+        if self.sections is not None and not self.sections:
+            raise PydanticCustomError("sections", "{message}", {
+                "message": "sections is empty", "expected": "one section name per element",
+                "got": "[]", "hint": ""})
+        if (self.sections is not None and self.elements is not None
+                and self.elements != len(self.sections)):
+            raise PydanticCustomError("sections", "{message}", {
+                "message": "elements does not match the number of sections",
+                "expected": f"elements == len(sections) == {len(self.sections)}",
+                "got": f"elements = {self.elements}", "hint": "omit elements with sections"})
+        return self
+
+
+class LinkSpec(Base):
+    name: str
+    rigid: RigidSpec | None = None
+    elastic: ElasticSpec | None = None
+
+    @model_validator(mode="after")
+    def _one_kind(self):
+        if (self.rigid is None) == (self.elastic is None):
+            raise PydanticCustomError("link_kind", "{message}", {
+                "message": "a link is either rigid or elastic", "expected": "exactly one of "
+                "rigid: {...}, elastic: {...}", "got": "both" if self.rigid else "neither",
+                "hint": ""})
+        return self
+
+
+# ----------------------------------------------------------------------------- joints
+
+class JointBase(Base):
+    name: str
+    origin: OriginSpec = OriginSpec()
+    springs: Springs = Springs()
+    spring_frame: Literal["child", "parent"] = "child"
+
+
+class JointP(JointBase):
+    """Prismatic: translates by q (m) along ``axis``."""
+
+    type: Literal["P"]
+    axis: Axis
+    actuated: bool = False
+    initial: Length | None = None
+
+
+class JointR(JointBase):
+    """Revolute: rotates by q (rad) about ``axis``."""
+
+    type: Literal["R"]
+    axis: Axis
+    actuated: bool = False
+    initial: Angle | None = None
+
+
+class JointU(JointBase):
+    """Hooke joint: q1 about ``axis``, then q2 about ``axis2`` (in the frame after q1)."""
+
+    type: Literal["U"]
+    axis: Axis
+    axis2: Axis
+    initial: tuple[Angle, Angle] | None = None
+
+
+class JointS(JointBase):
+    """Spherical joint: three free rotations."""
+
+    type: Literal["S"]
+    initial: Vec3Angle | None = None
+
+
+class JointFixed(JointBase):
+    type: Literal["fixed"]
+
+
+class JointCompositeS(Base):
+    """R about ``axis`` (named ``<name>_R``, springs ``springs_R``), ``link`` of length
+    ``offset`` along ``axis``, then a U (``axis2``, ``axis3``; named ``<name>``, ``springs``)."""
+
+    type: Literal["composite_S"]
+    name: str
+    origin: OriginSpec = OriginSpec()
+    axis: Axis
+    axis2: Axis
+    axis3: Axis
+    offset: PosLength
+    link: LinkSpec
+    springs: Springs = Springs()
+    springs_R: Springs = Springs()
+    spring_frame: Literal["child", "parent"] = "child"
+    #: (R angle, U q1, U q2), rad
+    initial: Vec3Angle | None = None
+
+
+Joint = Annotated[Union[JointP, JointR, JointU, JointS, JointFixed, JointCompositeS],
+                  Field(discriminator="type")]
+
+
+class ChainItem(Base):
+    """One chain entry: ``{joint: ...}`` or ``{link: ...}``."""
+
+    joint: Joint | None = None
+    link: LinkSpec | None = None
+
+    @model_validator(mode="after")
+    def _one(self):
+        if (self.joint is None) == (self.link is None):
+            raise PydanticCustomError("chain_item", "{message}", {
+                "message": "a chain entry is a joint or a link", "expected": "exactly one of "
+                "joint: {...}, link: {...}", "got": "both" if self.joint else "neither",
+                "hint": ""})
+        return self
+
+
+class Pattern(Base):
+    """Copies of one limb rotated about the base z axis (mount) and platform z (platform_origin)."""
+
+    names: Annotated[list[str], Field(min_length=1)]
+    rotate_z: Annotated[list[Angle], Field(min_length=1)]
+
+
+class LimbSpec(Base):
+    name: str | None = None
+    pattern: Pattern | None = None
+    mount: OriginSpec = OriginSpec()
+    chain: Annotated[list[ChainItem], Field(min_length=1)]
+    platform_origin: OriginSpec
+    frame_joint: str | None = None
+
+
+class RobotFile(Base):
+    """A whole robot file."""
+
+    name: str
+    source: Source
+    gravity: Vec3Accel = (0.0, 0.0, -9.81)
+    materials: dict[str, MaterialSpec] = {}
+    sections: dict[str, SectionSpec] = {}
+    platform: PlatformSpec
+    payloads: list[PayloadSpec] = []
+    pose: PoseSpecFile
+    branch: str = ""
+    limbs: list[LimbSpec]

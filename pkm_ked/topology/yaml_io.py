@@ -1,0 +1,202 @@
+"""Reading a robot file: YAML 1.2 with ruamel.yaml, keeping the line and column of every node.
+
+:func:`read` returns a :class:`Document`: the round-trip tree (for positions), the same data as
+plain Python containers (for validation) and the text. :meth:`Document.locate` maps a path of
+keys and indices to a 1-based (line, column). YAML syntax errors, duplicate keys and empty
+files become a :class:`pkm_ked.errors.ModelError` with the line.
+"""
+
+from __future__ import annotations
+
+import io
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ruamel.yaml import YAML
+from ruamel.yaml.constructor import DuplicateKeyError
+from ruamel.yaml.error import MarkedYAMLError, YAMLError
+
+from ..errors import ModelError, ModelIssue
+
+__all__ = ["Document", "read", "format_path", "plain"]
+
+
+def format_path(path) -> str:
+    """``("limbs", 0, "chain", 2)`` -> ``"limbs[0].chain[2]"``."""
+    out = ""
+    for p in path:
+        if isinstance(p, int) and not isinstance(p, bool):
+            out += f"[{p}]"
+        else:
+            out += ("." if out else "") + str(p)
+    return out
+
+
+def plain(node: Any) -> Any:
+    """The ruamel tree as plain dict / list / str / int / float / bool / None."""
+    if isinstance(node, dict):
+        return {_key(k): plain(v) for k, v in node.items()}
+    if isinstance(node, (list, tuple)):
+        return [plain(v) for v in node]
+    if isinstance(node, bool) or node is None:
+        return node
+    if isinstance(node, int):
+        return int(node)
+    if isinstance(node, float):
+        return float(node)
+    if isinstance(node, str):
+        return str(node)
+    return node
+
+
+def _key(k: Any) -> Any:
+    """A mapping key as a plain hashable value (complex YAML keys become their text)."""
+    if k is None or isinstance(k, (bool, int, float, str)):
+        return plain(k)
+    return str(k)
+
+
+@dataclass
+class Document:
+    """A robot file read from disk or text. ``file`` is None for text given directly."""
+
+    text: str
+    file: str | None
+    tree: Any
+    data: Any
+
+    def node(self, path) -> tuple[Any, tuple[int, int] | None, tuple]:
+        """Walk ``path`` as far as it goes in the tree.
+
+        Returns (node reached, 0-based position of that node, the part of ``path`` consumed).
+        Path elements absent from a mapping (pydantic's union tags) are skipped.
+        """
+        node, pos, used = self.tree, (0, 0), ()
+        for p in path:
+            if isinstance(node, dict):
+                if p not in node:
+                    continue  # a union tag, or a missing key: stay at the parent
+                lc = getattr(node, "lc", None)
+                child = node[p]
+                if lc is not None:
+                    try:
+                        pos = lc.key(p) if isinstance(child, (dict, list)) else lc.value(p)
+                    except (KeyError, TypeError, AttributeError):
+                        pass
+                node, used = child, used + (p,)
+            elif isinstance(node, list):
+                if not (isinstance(p, int) and 0 <= p < len(node)):
+                    continue
+                lc = getattr(node, "lc", None)
+                if lc is not None:
+                    try:
+                        pos = lc.item(p)
+                    except (KeyError, TypeError, AttributeError):
+                        pass
+                node, used = node[p], used + (p,)
+            else:
+                break
+        return node, pos, used
+
+    def locate(self, path) -> tuple[int | None, int | None]:
+        """1-based (line, column) of the deepest node on ``path``."""
+        _, pos, _ = self.node(path)
+        if pos is None:
+            return None, None
+        return pos[0] + 1, pos[1] + 1
+
+    def key_line(self, path) -> tuple[int | None, int | None]:
+        """1-based position of the *key* at the end of ``path`` (for unknown keys)."""
+        if not path:
+            return 1, 1
+        parent, _, used = self.node(path[:-1])
+        key = path[-1]
+        lc = getattr(parent, "lc", None)
+        if isinstance(parent, dict) and key in parent and lc is not None:
+            try:
+                line, col = lc.key(key)
+                return line + 1, col + 1
+            except (KeyError, TypeError, AttributeError):
+                pass
+        return self.locate(path)
+
+    def issue(self, path, message: str, **fields) -> ModelIssue:
+        """A ModelIssue at ``path`` of this document."""
+        line, col = self.locate(path)
+        return ModelIssue(message=message, path=format_path(path), file=self.file, line=line,
+                          column=col, **fields)
+
+
+def _yaml() -> YAML:
+    y = YAML(typ="rt")
+    y.allow_duplicate_keys = False
+    return y
+
+
+def _source(path_or_text) -> tuple[str, str | None]:
+    if isinstance(path_or_text, Path) or (
+            isinstance(path_or_text, str) and "\n" not in path_or_text
+            and path_or_text.strip().lower().endswith((".yaml", ".yml"))):
+        p = Path(path_or_text)
+        try:
+            return p.read_text(encoding="utf-8"), str(p)
+        except FileNotFoundError:
+            raise ModelError(f"robot file not found: {p}", file=str(p), expected="an existing "
+                             "robot file (YAML)", got=str(p)) from None
+        except (OSError, UnicodeDecodeError) as err:
+            raise ModelError(f"cannot read the robot file: {err}", file=str(p),
+                             expected="a readable UTF-8 text file", got=str(p)) from None
+    if isinstance(path_or_text, str):
+        if "\n" not in path_or_text and Path(path_or_text).is_file():
+            return _source(Path(path_or_text))
+        return path_or_text, None
+    raise ModelError("load_robot takes a path or the text of a robot file",
+                     expected="str or pathlib.Path", got=type(path_or_text).__name__)
+
+
+def read(path_or_text) -> Document:
+    """Read a robot file (a path, or YAML text) into a :class:`Document`."""
+    text, file = _source(path_or_text)
+    try:
+        tree = _yaml().load(io.StringIO(text))
+    except DuplicateKeyError as err:
+        mark = err.problem_mark
+        line = mark.line + 1 if mark else None
+        first = err.context_mark.line + 1 if err.context_mark else None
+        key = _duplicate_key(err)
+        raise ModelError(ModelIssue(
+            message=f"duplicate key {key!r}" if key else "duplicate key",
+            path=key or "", file=file, line=line, column=mark.column + 1 if mark else None,
+            expected="each key once per mapping",
+            got=f"{key!r} again" + (f" (first near line {first})" if first else ""),
+            hint="remove or rename one of the two entries")) from None
+    except MarkedYAMLError as err:
+        mark = err.problem_mark or err.context_mark
+        raise ModelError(ModelIssue(
+            message=f"YAML syntax error: {err.problem or err.context}",
+            file=file, line=mark.line + 1 if mark else None,
+            column=mark.column + 1 if mark else None, expected="valid YAML 1.2",
+            got=(err.problem or err.context or "").strip(),
+            hint="check indentation, colons and brackets near this line")) from None
+    except YAMLError as err:
+        raise ModelError(ModelIssue(message=f"YAML error: {err}", file=file, line=1,
+                                    expected="valid YAML 1.2", got=str(err))) from None
+    if tree is None:
+        raise ModelError(ModelIssue(message="the robot file is empty", file=file, line=1,
+                                    column=1, expected="a mapping with name, source, platform, "
+                                    "pose, limbs", got="nothing"))
+    if not isinstance(tree, dict):
+        raise ModelError(ModelIssue(message="a robot file is a YAML mapping", file=file, line=1,
+                                    column=1, expected="a mapping (key: value lines)",
+                                    got=f"a {type(plain(tree)).__name__}: {str(tree)[:60]!r}"))
+    return Document(text=text, file=file, tree=tree, data=plain(tree))
+
+
+def _duplicate_key(err: DuplicateKeyError) -> str | None:
+    problem = err.problem or ""
+    start = problem.find('"')
+    end = problem.find('"', start + 1)
+    if start >= 0 and end > start:
+        return problem[start + 1:end]
+    return None
