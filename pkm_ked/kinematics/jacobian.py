@@ -1,0 +1,142 @@
+"""Kinematic Jacobians and the singularity check.
+
+Differentiating the closure equations F(x, c) = 0 (x: dependent coordinates and joint
+variables, c: independent coordinates) gives J_x dx = -J_c dc, so the rates of every unknown
+follow from the independent rates; :func:`jacobian` returns the actuated joints' rows.
+
+Singularities (:func:`singularity`), each measured by sigma_min / sigma_max of a matrix and
+compared with ``tolerances.singular_rcond``:
+
+* *inverse* (serial, per limb): the limb's closure Jacobian w.r.t. its own joint variables —
+  rank-deficient when the limb's joints cannot follow some platform motion (for a PRS limb:
+  the body perpendicular to the guideway);
+* *forward* (parallel): the closure Jacobian w.r.t. the platform twist and the passive joint
+  variables, actuators locked — rank-deficient when the platform can move with the actuators
+  locked (or, for fewer independent coordinates than six, when a constraint degenerates).
+
+The rcond of J_x itself is reported too (``rcond_parameterization``): it also drops at
+singularities of the Euler parameterization (ZXZ at theta = 0 if psi and phi are both
+dependent), which are not singularities of the mechanism and do not count as ``singular``.
+Units are mixed (m, rad) as in the residuals; meaningful for metre-sized machines.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model import Robot
+from ..pose import Pose
+from ..tolerances import tolerances as _tol
+from .chain import RobotSpec, compile_robot
+from .closure import Evaluation, coords6, evaluate
+from .solve import _x_from_pose
+
+__all__ = ["actuated_joints", "jacobian", "rate_jacobian", "Singularity", "singularity", "is_singular"]
+
+
+def _rcond(M: np.ndarray) -> float:
+    if M.size == 0:
+        return 1.0
+    s = np.linalg.svd(M, compute_uv=False)
+    k = min(M.shape)
+    if s[0] == 0.0:
+        return 0.0
+    return float(s[k - 1] / s[0]) if M.shape[0] >= M.shape[1] else 0.0
+
+
+def _at(spec: RobotSpec, pose: Pose) -> tuple[np.ndarray, Evaluation]:
+    ind = np.array([pose.coords[spec.names[i]] for i in spec.ind_index])
+    x = _x_from_pose(spec, pose)
+    return x, evaluate(spec, coords6(spec, ind, x), x[spec.n_dep:], jac=True)
+
+
+def _actuated_columns(spec: RobotSpec) -> tuple[list[int], list[str]]:
+    """Indices (into the joint-variable vector) and labels of the actuated joint variables."""
+    cols, labels = [], []
+    for ls in spec.limbs:
+        for js in ls.joints:
+            if js.joint.actuated and js.n_vars:
+                for k in range(js.n_vars):
+                    cols.append(ls.x_offset - spec.n_dep + js.offset + k)
+                    labels.append(js.joint.key if js.n_vars == 1 else f"{js.joint.key}[{k}]")
+    return cols, labels
+
+
+def actuated_joints(robot: Robot) -> tuple[str, ...]:
+    """Row labels of :func:`jacobian`: actuated joint keys in limb order (``key[k]`` for
+    multi-variable joints)."""
+    return tuple(_actuated_columns(compile_robot(robot))[1])
+
+
+def rate_jacobian(robot: Robot, pose: Pose) -> np.ndarray:
+    """dx/dc (n_x, n_ind): rates of all unknowns x = [dependent coordinates (PoseSpec.names
+    order), joint variables (limb order)] per unit rate of each independent coordinate
+    (PoseSpec.independent order)."""
+    spec = compile_robot(robot)
+    _, ev = _at(spec, pose)
+    Jx = ev.Jx(spec)
+    Jc = ev.J6[:, list(spec.ind_index)]
+    if Jx.shape[0] == Jx.shape[1]:
+        try:
+            return -np.linalg.solve(Jx, Jc)
+        except np.linalg.LinAlgError:
+            pass
+    return -np.linalg.lstsq(Jx, Jc, rcond=None)[0]
+
+
+def jacobian(robot: Robot, pose: Pose) -> np.ndarray:
+    """The map from independent-coordinate rates to actuated-joint rates,
+    (n_actuated, n_independent): rows :func:`actuated_joints` (m/s or rad/s), columns
+    ``PoseSpec.independent`` (per m/s or rad/s)."""
+    spec = compile_robot(robot)
+    cols, _ = _actuated_columns(spec)
+    return rate_jacobian(robot, pose)[[spec.n_dep + c for c in cols]]
+
+
+@dataclass(frozen=True)
+class Singularity:
+    """Conditioning at a pose: ``rcond_forward``, ``rcond_inverse`` (worst limb, named
+    ``limb_inverse``), ``rcond_parameterization`` (J_x), ``threshold``."""
+
+    rcond_forward: float
+    rcond_inverse: float
+    limb_inverse: str | None
+    rcond_parameterization: float
+    threshold: float
+
+    @property
+    def singular(self) -> bool:
+        return self.rcond_forward < self.threshold or self.rcond_inverse < self.threshold
+
+    @property
+    def limb(self) -> str | None:
+        return self.limb_inverse if self.rcond_inverse < self.threshold else None
+
+    def describe(self) -> str:
+        return (f"forward rcond {self.rcond_forward:.3g}, inverse rcond {self.rcond_inverse:.3g} "
+                f"(limb {self.limb_inverse}); singular below {self.threshold:.3g}")
+
+
+def singularity(robot: Robot, pose: Pose, rcond: float | None = None) -> Singularity:
+    """The :class:`Singularity` measures at ``pose`` (see the module doc)."""
+    spec = compile_robot(robot)
+    _, ev = _at(spec, pose)
+    act = set(_actuated_columns(spec)[0])
+    passive = [c for c in range(spec.n_x - spec.n_dep) if c not in act]
+    r_fwd = _rcond(np.hstack([ev.Jtw, ev.Jq[:, passive]]))
+    worst, worst_limb = 1.0, None
+    for ls in spec.limbs:
+        q0 = ls.x_offset - spec.n_dep
+        r = _rcond(ev.Jq[ls.r_offset:ls.r_offset + ls.n_closure, q0:q0 + ls.n_vars])
+        if r < worst:
+            worst, worst_limb = r, ls.name
+    return Singularity(rcond_forward=r_fwd, rcond_inverse=worst, limb_inverse=worst_limb,
+                       rcond_parameterization=_rcond(ev.Jx(spec)),
+                       threshold=_tol.singular_rcond if rcond is None else rcond)
+
+
+def is_singular(robot: Robot, pose: Pose, rcond: float | None = None) -> bool:
+    """True if ``pose`` is an inverse (limb) or forward (platform) singularity."""
+    return singularity(robot, pose, rcond).singular

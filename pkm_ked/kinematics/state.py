@@ -1,0 +1,132 @@
+"""Building the :class:`~pkm_ked.pose.Pose` state from a converged solution.
+
+Per joint (:class:`~pkm_ked.pose.JointState`): the centre (child-frame origin), parent and
+child frames, the spring frame (``Joint.spring_frame``; a U joint's springs act in its
+intermediate frame, after the first rotation) and q. The closing joint's parent frame is the
+chain end, its child frame the platform attachment frame; its q is S: the rotation vector of
+child relative to parent; U: (q1, q2) with R_parent^T R_child = Rot(a1, q1) Rot(a2, q2); R:
+the angle about the axis; fixed: ().
+
+Per link (:class:`~pkm_ked.pose.LinkState`): from the centre of the joint before to the
+centre of the joint after it. Elastic: element frame x along the beam; y the start joint's
+child-frame x (or ``ElasticLink.y_axis`` in that frame) made orthogonal to x, or the child
+frame's y where that x is nearly parallel to the beam; z = x cross y. Rigid: the start
+joint's child frame.
+
+Limb frame ``R_base_limb``: the child frame of ``Limb.frame_joint`` (a joint name), else of
+the first R joint, else of the first joint.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import ModelError
+from ..model import ElasticLink
+from ..pose import JointState, LimbState, LinkState
+from ..rotations import log_so3, rot_axis, signed_angle
+from .chain import JointSpec, LimbFrames, LimbSpec
+
+__all__ = ["limb_state", "element_frame", "closing_q", "PARALLEL_SIN"]
+
+#: |sin| of the angle between the reference axis and the beam below which the element
+#: frame's y falls back to the start joint's child-frame y
+PARALLEL_SIN = 1e-6
+
+
+def element_frame(p_start: np.ndarray, p_end: np.ndarray, R_child_start: np.ndarray,
+                  y_axis: np.ndarray | None = None) -> np.ndarray:
+    """Element frame (3, 3) (columns x, y, z; base frame) of a straight beam from ``p_start``
+    to ``p_end`` whose start joint's child frame is ``R_child_start``."""
+    x = p_end - p_start
+    L = float(np.linalg.norm(x))
+    if L < 1e-12:
+        return R_child_start.copy()
+    x = x / L
+    ref = R_child_start @ (np.asarray(y_axis, float) if y_axis is not None else np.array([1.0, 0.0, 0.0]))
+    ref = ref / np.linalg.norm(ref)
+    if np.linalg.norm(np.cross(ref, x)) < PARALLEL_SIN:
+        ref = R_child_start[:, 1]
+    y = ref - (ref @ x) * x
+    y /= np.linalg.norm(y)
+    return np.column_stack([x, y, np.cross(x, y)])
+
+
+def closing_q(js: JointSpec, R_parent: np.ndarray, R_child: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Joint variables of a closing joint and its intermediate frame (U) from its frames."""
+    M = R_parent.T @ R_child
+    if js.type == "S":
+        return log_so3(M), R_child
+    if js.type == "U":
+        a1, a2 = js.axis, js.axis2
+        q1 = signed_angle(a1, a2, M @ a2)
+        q2 = -signed_angle(a2, a1, M.T @ a1)
+        return np.array([q1, q2]), R_parent @ rot_axis(a1, q1)
+    if js.type == "R":
+        e = np.cross(js.axis, np.eye(3)[int(np.argmin(np.abs(js.axis)))])
+        e /= np.linalg.norm(e)
+        return np.array([signed_angle(js.axis, e, M @ e)]), R_child
+    return np.zeros(0), R_child
+
+
+def _wrap_q(js: JointSpec, q: np.ndarray) -> np.ndarray:
+    if js.type in ("R", "U"):
+        return (q + np.pi) % (2.0 * np.pi) - np.pi
+    return q.copy()
+
+
+def _joint_states(ls: LimbSpec, fr: LimbFrames, q: np.ndarray, p_A, R_A):
+    out = []
+    for k, js in enumerate(ls.joints):
+        if js.closing:
+            qj, R_mid = closing_q(js, fr.R_parent[k], R_A)
+            p, R_child = p_A, R_A
+            fr.R_child[k], fr.R_mid[k], fr.p_child[k] = R_A, R_mid, p_A
+        else:
+            qj = _wrap_q(js, q[js.offset:js.offset + js.n_vars])
+            p, R_child, R_mid = fr.p_child[k], fr.R_child[k], fr.R_mid[k]
+        if js.type == "U":
+            R_spring = R_mid
+        else:
+            R_spring = fr.R_parent[k] if js.joint.spring_frame == "parent" else R_child
+        out.append(JointState(key=js.joint.key, type=js.type, p_base=np.array(p),
+                              R_base_parent=np.array(fr.R_parent[k]),
+                              R_base_child=np.array(R_child), R_base_spring=np.array(R_spring),
+                              q=np.asarray(qj, float)))
+    return tuple(out)
+
+
+def _link_states(ls: LimbSpec, joints: tuple[JointState, ...]):
+    out = []
+    for k, link in enumerate(ls.limb.links):
+        a, b = joints[k], joints[k + 1]
+        if isinstance(link, ElasticLink):
+            R = element_frame(a.p_base, b.p_base, a.R_base_child, link.y_axis)
+        else:
+            R = a.R_base_child.copy()
+        out.append(LinkState(key=link.key, p_base_start=a.p_base.copy(),
+                             p_base_end=b.p_base.copy(), R_base_link=R))
+    return tuple(out)
+
+
+def _limb_frame(ls: LimbSpec, joints: tuple[JointState, ...]) -> np.ndarray:
+    names = [js.joint.name for js in ls.joints]
+    fj = ls.limb.frame_joint
+    if fj is not None:
+        if fj not in names:
+            raise ModelError(f"limb {ls.name!r}: frame_joint {fj!r} is not one of its joints {names}",
+                             path=f"limbs[{ls.index}].frame_joint", expected=f"one of {names}", got=fj)
+        return joints[names.index(fj)].R_base_child.copy()
+    for js, st in zip(ls.joints, joints):
+        if js.type == "R":
+            return st.R_base_child.copy()
+    return joints[0].R_base_child.copy()
+
+
+def limb_state(ls: LimbSpec, fr: LimbFrames, q: np.ndarray, p_A: np.ndarray,
+               R_A: np.ndarray) -> LimbState:
+    """The :class:`LimbState` of a solved limb (joint variables ``q`` (n_vars,), frames
+    ``fr``, attachment frame ``p_A``, ``R_A``)."""
+    joints = _joint_states(ls, fr, q, p_A, R_A)
+    return LimbState(name=ls.name, joints=joints, links=_link_states(ls, joints),
+                     R_base_limb=_limb_frame(ls, joints))
