@@ -1,0 +1,170 @@
+"""Quasi-static solution: deflections, joint reactions, equilibrium residuals.
+
+K u = F subject to the rigid constraints C u = 0 is solved exactly on the constraints' null
+space (:mod:`pkm_ked.assembly.system`); the Lagrange multipliers then follow from
+C^T lambda = F - K u (least squares on C C^T, exact for a consistent system). The reaction of
+joint j (the wrench its parent body exerts on its child at the joint centre) is
+``-blockdiag(R_s, R_s) (k * delta + lambda)`` with delta the relative displacement in the
+spring frame. Every body's equilibrium (applied loads + reactions of the joints where it is
+the child - those where it is the parent) is checked and reported.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.linalg import splu
+
+from ..assembly import Assembly, assemble, reduce
+from ..assembly.dofs import move_wrench
+from ..errors import SolverError
+from ..results import RESIDUAL_LENGTH_M, BodyResidual, LimbNodes, Reaction, StaticResult
+
+__all__ = ["solve_static", "solve_load", "load_vector", "reactions_from", "body_equilibrium"]
+
+#: a solution whose platform residual exceeds this fraction of the load scale is rejected
+REJECT_REL = 1e-6
+
+
+def load_vector(asm: Assembly, *, gravity=True, wrench=None, point=None) -> np.ndarray:
+    """The load vector (n,): weights (``gravity`` True: the robot's; a 3-vector: that
+    acceleration of gravity, base frame, m/s^2; False/None: none) plus an external wrench
+    [Fx, Fy, Fz, Mx, My, Mz] (N, N*m, base frame) on the platform at ``point`` (base frame,
+    default the reference point)."""
+    F = np.zeros(asm.n_dofs)
+    if gravity is True:
+        F += asm.gravity_load()
+    elif gravity is not None and gravity is not False:
+        g = np.asarray(gravity, dtype=float).reshape(-1)
+        if g.shape != (3,) or not np.all(np.isfinite(g)):
+            raise SolverError(f"gravity must be True, False or 3 finite numbers (m/s^2, base "
+                              f"frame); got {gravity!r}")
+        F += asm.gravity_load(g)
+    if wrench is not None:
+        F += asm.wrench_load(wrench, point)
+    elif point is not None:
+        raise SolverError("a point was given without a wrench")
+    return F
+
+
+def _multipliers(asm: Assembly, u: np.ndarray, F: np.ndarray) -> np.ndarray:
+    C = asm.C
+    if C.shape[0] == 0:
+        return np.zeros(0)
+    r = F - asm.K @ u
+    CCt = sp.csc_matrix(C @ C.T)
+    lam = splu(CCt).solve(C @ r)
+    if not np.all(np.isfinite(lam)):
+        raise SolverError("the constraint forces are not finite")
+    return lam
+
+
+def reactions_from(asm: Assembly, u: np.ndarray, lam: np.ndarray) -> dict:
+    """Joint key -> :class:`Reaction` for displacements ``u`` and multipliers ``lam``."""
+    out = {}
+    for j in asm.joints:
+        delta = j.G @ u[j.cols]
+        spring = np.where(j.spring_mask, j.stiffness * delta, 0.0)
+        cons = np.zeros(6)
+        rig = j.constraint_rows >= 0
+        cons[rig] = lam[j.constraint_rows[rig]]
+        local = -(spring + cons)
+        base = j.T() @ local
+        out[j.key] = Reaction(key=j.key, point=j.p.copy(), force=base[:3], moment=base[3:],
+                              force_local=local[:3], moment_local=local[3:],
+                              R_base_joint=j.R_base_spring.copy(), spring=-spring, constraint=-cons)
+    return out
+
+
+def _applied_on(body, F: np.ndarray) -> np.ndarray:
+    """The resultant (6,) of the nodal loads of ``body`` about its origin (curvature loads
+    do no work on rigid motions and are left out)."""
+    x = F[body.dofs].reshape(body.n_nodes, body.node_dofs)
+    f = x[:, :3].sum(axis=0)
+    m = x[:, 3:6].sum(axis=0) + np.cross(body.nodes - body.origin, x[:, :3]).sum(axis=0)
+    return np.concatenate([f, m])
+
+
+def body_equilibrium(asm: Assembly, reactions: dict, F: np.ndarray) -> dict:
+    """Every body's out-of-balance wrench for given reactions and loads.
+
+    ``reactions``: joint key -> :class:`Reaction` or a (6,) base-frame wrench (force,
+    moment) at the joint centre, of the parent on the child — e.g. a published table, for
+    an audit. ``F`` (n,): the applied load vector. Returns body key -> :class:`BodyResidual`
+    about the body's origin (the platform: its reference point).
+    """
+    res = {b.key: _applied_on(b, F) for b in asm.bodies}
+    for j in asm.joints:
+        r = reactions[j.key]
+        w = r.wrench if isinstance(r, Reaction) else np.asarray(r, dtype=float)
+        res[j.child.key] = res[j.child.key] + move_wrench(w, j.p, j.child.origin)
+        if j.parent is not None:
+            res[j.parent.key] = res[j.parent.key] - move_wrench(w, j.p, j.parent.origin)
+    return {b.key: BodyResidual(key=b.key, point=b.origin.copy(), force=res[b.key][:3],
+                                moment=res[b.key][3:]) for b in asm.bodies}
+
+
+def _limb_nodes(asm: Assembly, u: np.ndarray) -> dict:
+    out = {}
+    for limb in asm.limbs:
+        labels, pos, disp, curv = [], [], [], []
+        has_curv = any(b.node_dofs == 9 for b in limb.bodies)
+        for b in limb.bodies:
+            x = u[b.dofs].reshape(b.n_nodes, b.node_dofs)
+            labels += [f"{b.key}[{i}]" for i in range(b.n_nodes)]
+            pos.append(b.nodes)
+            disp.append(x[:, :6])
+            curv.append(x[:, 6:9] if b.node_dofs == 9 else np.full((b.n_nodes, 3), np.nan))
+        out[limb.name] = LimbNodes(limb=limb.name, labels=tuple(labels), positions=np.vstack(pos),
+                                   displacements=np.vstack(disp),
+                                   curvatures=np.vstack(curv) if has_curv else None)
+    return out
+
+
+def solve_load(asm: Assembly, F, system=None) -> StaticResult:
+    """Solve the assembled robot under the load vector ``F`` (n,) (see :func:`load_vector`,
+    :meth:`Assembly.nodal_load`); ``system``: a :func:`pkm_ked.assembly.reduce` of ``asm`` to
+    reuse. Raises SolverError for a mechanism or a non-finite or unbalanced solution."""
+    F = np.asarray(F, dtype=float)
+    if F.shape != (asm.n_dofs,) or not np.all(np.isfinite(F)):
+        raise SolverError(f"the load vector must have {asm.n_dofs} finite entries; got shape {F.shape}")
+    system = reduce(asm) if system is None else system
+    u = system.solve(F)
+    lam = _multipliers(asm, u, F)
+    reactions = reactions_from(asm, u, lam)
+    bodies = body_equilibrium(asm, reactions, F)
+    plat = bodies["platform"]
+    fres = float(np.linalg.norm(plat.force))
+    mres = float(np.linalg.norm(plat.moment))
+    eq = max(fres, mres / RESIDUAL_LENGTH_M)
+    applied = _applied_on(asm.platform, F)
+    scale = max([np.linalg.norm(applied[:3]), np.linalg.norm(applied[3:]) / RESIDUAL_LENGTH_M]
+                + [max(np.linalg.norm(r.force), np.linalg.norm(r.moment) / RESIDUAL_LENGTH_M)
+                   for r in reactions.values()] + [float(np.max(np.abs(F), initial=0.0))])
+    worst = max(b.norm for b in bodies.values())
+    for x in (u, lam, fres, mres, worst):
+        if not np.all(np.isfinite(x)):
+            raise SolverError("the static solution is not finite; check the robot's springs and "
+                              "sections for extreme values")
+    if scale > 0 and worst > REJECT_REL * scale:
+        bad = max(bodies.values(), key=lambda b: b.norm)
+        raise SolverError(f"the static solution does not balance body {bad.key!r}: residual "
+                          f"{bad.norm:.3g} N against loads of {scale:.3g} N (an ill-conditioned "
+                          "stiffness: check for extreme spring or section values)")
+    return StaticResult(pose=asm.pose, platform_displacement=u[:6].copy(), reactions=reactions,
+                        nodes=_limb_nodes(asm, u), applied_wrench=applied,
+                        equilibrium_residual=eq, equilibrium_force_residual=fres,
+                        equilibrium_moment_residual=mres, body_residuals=bodies, u=u,
+                        multipliers=lam, load_scale=float(scale))
+
+
+def solve_static(robot, pose, gravity=True, wrench=None, point=None) -> StaticResult:
+    """Quasi-static deflections and joint reactions of ``robot`` at ``pose``.
+
+    ``gravity``: True (the robot file's gravity), False (none), or a 3-vector (m/s^2, base
+    frame). ``wrench``: [Fx, Fy, Fz, Mx, My, Mz] (N, N*m, base frame) on the platform at
+    ``point`` (base frame, m; default the platform reference point). Returns a
+    :class:`pkm_ked.results.StaticResult`.
+    """
+    asm = assemble(robot, pose)
+    return solve_load(asm, load_vector(asm, gravity=gravity, wrench=wrench, point=point))
