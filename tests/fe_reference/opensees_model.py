@@ -14,19 +14,18 @@ assembly, element or solver code), with OpenSees' own elements and constraints:
   (child) node. Spring directions: a ``zeroLength`` element with ``Elastic`` uniaxial
   materials and ``-orient`` from ``R_base_spring`` (x = column 0, yp = column 1), so its
   directions 1..6 are the spring frame's tx ty tz rx ry rz. Free directions: nothing. Rigid
-  directions, exactly, with no penalty:
+  directions, exactly, with no penalty, where OpenSees allows it:
 
   - all six rigid: the two nodes are one node;
-  - the three translations (or the three rotations) rigid: ``equalDOF`` 1 2 3 (4 5 6), which
-    is frame independent;
-  - single rigid directions along a global axis: ``equalDOF`` of that dof;
-  - translations rigid and two rotations rigid about axes not aligned with the base frame
-    (a revolute joint with rigid bending): two auxiliary nodes on the free axis u at a
-    distance ``a`` from the centre, each rigidly linked to one side, whose translations are
-    tied by ``equalDOF`` in the two global directions most normal to u. The relative
-    rotation is then exactly (to first order, as in any linear model) about u.
+  - a block (translations or rotations) whose rigid directions span a set of base axes (all
+    three, or single directions along base axes, or e.g. v and w when u is a base axis):
+    ``equalDOF`` of those global dofs (which is frame independent for a whole block), or
+    ``fix`` of them where the other side is the ground; where one side is a rigid body's
+    slave node, the other side is tied to the body's master instead (``rigidLink bar`` for
+    the translations, ``equalDOF`` for rotations), since OpenSees 3.7's Transformation
+    handler takes no constraint chains (and its Lagrange handler rejects partial equalDOF).
 
-  Any other rigid set (partial, rotated) falls back to a penalty spring of
+  Any other rigid set (a partial block in a rotated frame) falls back to a penalty spring of
   ``penalty_ratio`` times the model's largest stiffness of that kind; the result says which
   directions were penalized (``FEResult.penalized``) and is then not ``exact``.
 * **Rigid bodies** (the platform, rigid links, the ground), joined into clusters by
@@ -36,8 +35,8 @@ assembly, element or solver code), with OpenSees' own elements and constraints:
   external wrench are nodal loads at the platform master (with the moment of their offset),
   a rigid link's weight a nodal load at its master.
 
-Linear static analysis: ``UmfPack``, ``RCM``, ``Transformation`` (``Lagrange`` where a node
-is constrained by more than one multi-point constraint), ``Linear``, ``LoadControl 1``.
+Linear static analysis: ``UmfPack``, ``RCM``, ``Transformation``, ``Linear``,
+``LoadControl 1``.
 
 **Reactions**, in pkm_ked's convention (force and moment that the joint's base-side body
 exerts on its platform-side body, at the joint centre, base frame), are recovered from the
@@ -152,14 +151,6 @@ class _UnionFind:
             self.parent[rb] = ra
 
 
-def _aligned_global_dof(axis: np.ndarray, tol: float = 1e-12) -> int | None:
-    """0-based global index k if ``axis`` is +-e_k (to ``tol``), else None."""
-    k = int(np.argmax(np.abs(axis)))
-    if abs(abs(axis[k]) - 1.0) <= tol:
-        return k
-    return None
-
-
 def _gravity_vector(robot, gravity) -> np.ndarray:
     if gravity is True:
         return np.asarray(robot.gravity, float)
@@ -172,8 +163,8 @@ def _gravity_vector(robot, gravity) -> np.ndarray:
 
 
 def solve_opensees(robot, pose, *, gravity=True, wrench=None, point=None,
-                   penalty_ratio: float = 1e8, curvature18: str = "error",
-                   constraints: str | None = None, aux_length: float = 0.1) -> FEResult:
+                   penalty_ratio: float = 1e7, curvature18: str = "error",
+                   constraints: str | None = None, force_penalty: bool = False) -> FEResult:
     """Build and solve the OpenSees model of ``robot`` at ``pose``.
 
     ``gravity``: True (the robot's), False, or a (3,) acceleration vector, base frame.
@@ -181,7 +172,10 @@ def solve_opensees(robot, pose, *, gravity=True, wrench=None, point=None,
     default the platform reference point), base frame. ``penalty_ratio``: stiffness ratio
     of the penalty springs used where no exact constraint exists (see module doc).
     ``curvature18``: "error" or "euler-bernoulli" (model such links with EB elements).
-    ``constraints``: force the handler ("Transformation" / "Lagrange"); default automatic.
+    ``constraints``: the constraint handler (default "Transformation").
+    ``force_penalty``: model every partial rigid block (not all three translations or
+    rotations) with penalty springs, even where an exact coupling exists (to test the two
+    against each other).
     """
     from pkm_ked.model import ElasticLink, RigidLink  # model only: no pkm_ked algorithms
 
@@ -263,28 +257,74 @@ def solve_opensees(robot, pose, *, gravity=True, wrench=None, point=None,
     # constraint bookkeeping (to choose the handler)
     mp_constrained: dict[int, int] = {}
     mp_retained: set[int] = set()
-    sp_fixed: set[int] = set()
+    sp_fixed: dict[int, set[int]] = {}  # node -> fixed dofs (1-based)
+
+    slave_master: dict[int, int] = {}
 
     def rigid_link(master: int, slave: int):
         ops.rigidLink("beam", master, slave)
         mp_constrained[slave] = mp_constrained.get(slave, 0) + 1
         mp_retained.add(master)
+        slave_master[slave] = master
 
-    def equal_dof(retained: int, constrained: int, dofs: list[int]):
-        """dofs 1-based global; a fixed retained node means fixing the constrained dofs."""
-        if not dofs:
-            return
-        if constrained in sp_fixed and retained not in sp_fixed:
-            retained, constrained = constrained, retained
-        if retained in sp_fixed:
-            if constrained in sp_fixed:
-                return
-            mask = [1 if d in dofs else 0 for d in range(1, 7)]
-            ops.fix(constrained, *mask)
-            return
-        ops.equalDOF(retained, constrained, *dofs)
-        mp_constrained[constrained] = mp_constrained.get(constrained, 0) + 1
-        mp_retained.add(retained)
+    def constrained(n: int) -> bool:
+        return n in mp_constrained or n in sp_fixed
+
+    def couple(P: int, C: int, block: int, axes: np.ndarray) -> bool:
+        """Tie the relative motion of P and C along ``axes`` (3 x m, unit columns in the base
+        frame; block 0 translations, 3 rotations) exactly, without constraint chains
+        (OpenSees 3.7's Transformation handler accepts no constrained node that is retained
+        or constrained elsewhere; its Lagrange handler rejects partial equalDOF). Returns
+        False when no exact option exists."""
+        m = axes.shape[1]
+        if m == 3:
+            gdofs = [0, 1, 2]
+        else:
+            # the rigid subspace must be spanned by global axes
+            Q, _ = np.linalg.qr(axes)
+            diag = np.einsum("ij,ij->i", Q, Q)
+            if not np.all((np.abs(diag) < 1e-12) | (np.abs(diag - 1.0) < 1e-12)):
+                return False
+            gdofs = [k for k in range(3) if diag[k] > 0.5]
+            if len(gdofs) != m:
+                return False
+        dofs = [block + k + 1 for k in gdofs]
+        grounded_P, grounded_C = len(sp_fixed.get(P, ())) == 6, len(sp_fixed.get(C, ())) == 6
+        if grounded_P and grounded_C:
+            return True
+        for fixed_node, other, grounded in ((P, C, grounded_P), (C, P, grounded_C)):
+            if grounded:
+                if other in mp_constrained or other in mp_retained:
+                    return False
+                todo = [d for d in dofs if d not in sp_fixed.get(other, set())]
+                if todo:
+                    ops.fix(other, *[1 if d in todo else 0 for d in range(1, 7)])
+                    sp_fixed.setdefault(other, set()).update(todo)
+                return True
+        if not constrained(C) and C not in mp_retained:
+            ops.equalDOF(P, C, *dofs)
+            mp_constrained[C] = 1
+            mp_retained.add(P)
+            return True
+        if not constrained(P) and P not in mp_retained:
+            ops.equalDOF(C, P, *dofs)
+            mp_constrained[P] = 1
+            mp_retained.add(C)
+            return True
+        # one side is a rigid body's slave: tie the other side to that body's master
+        for slave, other in ((C, P), (P, C)):
+            M = slave_master.get(slave)
+            if M is None or constrained(other) or other in mp_retained:
+                continue
+            if block == 3:
+                ops.equalDOF(M, other, *dofs)  # a rigid body's rotations are uniform
+            elif m == 3:
+                ops.rigidLink("bar", M, other)  # translations of the body's point
+            else:
+                return False
+            mp_constrained[other] = 1
+            return True
+        return False
 
     masters: dict[object, int] = {}
     platform_root = uf.find("platform")
@@ -293,7 +333,7 @@ def solve_opensees(robot, pose, *, gravity=True, wrench=None, point=None,
         if root == grounded:
             for n in nodes:
                 ops.fix(n, 1, 1, 1, 1, 1, 1)
-                sp_fixed.add(n)
+                sp_fixed[n] = {1, 2, 3, 4, 5, 6}
             if "platform" in members:
                 notes.append("the platform is grounded by all-rigid joints")
             continue
@@ -395,34 +435,15 @@ def solve_opensees(robot, pose, *, gravity=True, wrench=None, point=None,
                 ops.uniaxialMaterial("Elastic", m, float(kvals[d]))
                 mats.append(m)
                 dirs.append(d + 1)
-        # exact rigid couplings
+        # exact rigid couplings, block by block (translations, rotations); see _couple
         for block in (0, 3):
             rb = rigid[block:block + 3]
-            if all(rb):
-                equal_dof(P, C, [block + 1, block + 2, block + 3])
-                continue
             if not any(rb):
                 continue
             local = [block + i for i in range(3) if rb[i]]
-            glob = [_aligned_global_dof(Rs[:, d - block]) for d in local]
-            if all(gk is not None for gk in glob):
-                equal_dof(P, C, [block + gk + 1 for gk in glob])
-                continue
-            if block == 3 and all(rigid[0:3]) and len(local) == 2:
-                # revolute with rigid bending: two auxiliary points on the free axis u
-                free_local = [i for i in range(3) if not rb[i]][0]
-                u = Rs[:, free_local]
-                p_aux = coords[P] + aux_length * u
-                Pa = new_node(p_aux)
-                Ca = new_node(p_aux)
-                rigid_link(P, Pa)
-                rigid_link(C, Ca)
-                drop = int(np.argmax(np.abs(u)))
-                keep = [i + 1 for i in range(3) if i != drop]
-                ops.equalDOF(Pa, Ca, *keep)
-                mp_constrained[Ca] = mp_constrained.get(Ca, 0) + 1
-                mp_retained.add(Pa)
-                continue
+            if not force_penalty or all(rb):
+                if couple(P, C, block, Rs[:, [d - block for d in local]]):
+                    continue
             # no exact option: penalty springs
             for d in local:
                 m = new_tag("mat")
@@ -485,9 +506,7 @@ def solve_opensees(robot, pose, *, gravity=True, wrench=None, point=None,
 
     # ---------------------------------------------------------------- analysis
     if constraints is None:
-        chained = any(c > 1 for c in mp_constrained.values()) or any(
-            n in mp_retained for n in mp_constrained) or any(n in sp_fixed for n in mp_constrained)
-        constraints = "Lagrange" if chained else "Transformation"
+        constraints = "Transformation"
     ops.system("UmfPack")
     ops.numberer("RCM")
     ops.constraints(constraints)
