@@ -1,0 +1,69 @@
+"""Validation commands: ``validate`` (regenerate the papers' validation reports) and
+``audit`` (check a published reaction table against equilibrium)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from . import friendly, parse_assignments
+
+CASES = ("sprint-z3", "polishing-5dof", "all")
+
+
+def register(app: typer.Typer) -> None:
+    @app.command()
+    @friendly
+    def validate(
+        case: str = typer.Argument("all", help="sprint-z3 | polishing-5dof | all"),
+        json_out: Optional[Path] = typer.Option(None, "--json", help="write every entry as JSON here"),
+        out_dir: Optional[Path] = typer.Option(None, "--out", help="report directory (default validation/<case>/)"),
+        figures: bool = typer.Option(True, "--figures/--no-figures", help="draw the PNG figures"),
+    ):
+        """Regenerate the validation reports (REPORT.md, figures) against the papers."""
+        from ..errors import ModelError
+        from ..validation.report import run_cases
+
+        if case not in CASES:
+            raise ModelError(f"unknown validation case {case!r}", path="case",
+                             expected=" | ".join(CASES), got=repr(case))
+        cases = ("sprint-z3", "polishing-5dof") if case == "all" else (case,)
+        summary = run_cases(cases, json_path=json_out, out_dir=out_dir, figures=figures,
+                            progress=lambda msg: typer.echo(msg, err=True))
+        for line in summary:
+            typer.echo(line)
+
+    @app.command()
+    @friendly
+    def audit(
+        file: Path = typer.Argument(..., help="robot file (YAML)"),
+        reactions: list[Path] = typer.Option(..., "--reactions", help="reaction table CSV (repeatable: S and R tables)"),
+        pose: str = typer.Option("", "--pose", help="independent pose coordinates, e.g. psi=0,theta=0,p_z=875mm"),
+        frame: Optional[str] = typer.Option(None, "--frame", help="limb | base (default: the table's header)"),
+        acting_on: Optional[str] = typer.Option(None, "--acting-on", help="limb | platform (default: the table's header)"),
+        tol: Optional[float] = typer.Option(None, "--tol", help="residual tolerance, N and N*m (default pk.tolerances.audit_residual)"),
+        readings: bool = typer.Option(False, "--readings", help="also try every reading (frames, signs, gravity axis, free centre of mass)"),
+    ):
+        """Check a published joint-reaction table against platform and limb equilibrium.
+
+        Prints each equation's residual; exits 1 when one exceeds the tolerance plus the
+        bound that the table's printed rounding can explain."""
+        from ..audit import audit_readings, audit_reactions, read_reaction_table
+        from ..topology import load_robot
+
+        robot = load_robot(str(file))
+        coords = parse_assignments(pose, what="pose")
+        p = robot.pose(**coords)
+        tables = [read_reaction_table(t) for t in reactions]
+        res = audit_reactions(robot, p, tables, frame=frame, acting_on=acting_on, tol=tol)
+        typer.echo(f"robot: {file}   pose: " + ", ".join(f"{k}={v:.6g}" for k, v in p.independent.items()))
+        typer.echo(res.format())
+        if readings:
+            rr = audit_readings(robot, p, tables, tol=tol)
+            typer.echo("\nevery reading (centre of mass of the load chosen to minimise the moment residuals):")
+            typer.echo(rr.format())
+            typer.echo(f"smallest force residual over all readings: {rr.min_force_residual:.6g} N")
+        if not res.passed:
+            raise typer.Exit(code=1)
