@@ -214,7 +214,7 @@ def to_si(value, expected: Dim) -> float:
             hint = "angles are in 'rad' or 'deg'"
         raise UnitError(f"wrong dimension: {format_dim(dim)} where {format_dim(expected)} "
                         "is expected", expected=format_dim(expected),
-                        got=f"{value!r}, a {format_dim(dim)}", hint=hint)
+                        got=f"{value!r} ({format_dim(dim)})", hint=hint)
     if not math.isfinite(x):
         raise UnitError("the quantity is not finite", expected="a finite number", got=repr(value))
     return x

@@ -68,7 +68,9 @@ def _relocate(doc: Document, err: ModelError, path: tuple) -> list[ModelIssue]:
     for i in err.issues:
         sub = i.path.split(".", 1)[1] if "." in i.path else ""
         full = path + ((sub,) if sub else ())
-        located = doc.issue(full, i.message, expected=i.expected, got=i.got, hint=i.hint)
+        value = doc.value(full)
+        got = repr(value) if value is not None else i.got
+        located = doc.issue(full, i.message, expected=i.expected, got=got, hint=i.hint)
         out.append(located)
     return out
 
@@ -84,14 +86,20 @@ class _Builder:
             except ModelError as err:
                 self.issues += _relocate(doc, err, ("materials", name))
         self._sections: dict[tuple[str, float], sec.Section] = {}
+        self._bad: set[str] = set()
+        for name in spec.sections:  # every section is checked, used or not
+            self.section(name, 0.3, ("sections", name))
 
     def section(self, name: str, nu: float, path: tuple) -> sec.Section | None:
         key = (name, nu)
+        if name in self._bad:
+            return None
         if key not in self._sections:
             try:
                 self._sections[key] = make_section(self.spec.sections[name], nu)
             except ModelError as err:
                 self.issues += _relocate(self.doc, err, ("sections", name))
+                self._bad.add(name)
                 return None
         return self._sections[key]
 

@@ -100,7 +100,8 @@ def _joint(doc: Document, j: FlatJoint, closing: bool) -> list[ModelIssue]:
                 j.springs_path + (d,), f"{d} is free on a{'n' if j.type in 'RSU' else ''} "
                 f"{j.type} joint{axis}: it cannot carry a spring",
                 expected="springs only on the directions the joint does not free "
-                f"(free: {', '.join(sorted(free))})", got=f"{d}: {value:g} (SI)",
+                f"(free: {', '.join(sorted(free))})",
+                got=f"{d}: {doc.value(j.springs_path + (d,))!r}",
                 hint="remove this spring; a free direction has no stiffness"))
     return out
 
@@ -263,6 +264,7 @@ def check(doc: Document, spec: S.RobotFile, limbs: list[FlatLimb]) -> list[Model
         done.add(limb.path)
         out += _limb(doc, spec, limb)
     out += pose_values(doc, spec)[1]
-    if not any(i.path.startswith("limbs") for i in out):
+    if not out:  # the count is meaningful only for an otherwise consistent file
         out += _mobility(doc, spec, limbs)
+    out.sort(key=lambda i: (i.line or 0, i.column or 0))
     return out

@@ -109,7 +109,12 @@ def _one(doc: Document, root: type[BaseModel], err: dict) -> ModelIssue:
     expected = ctx.get("expected") or _EXPECTED.get(typ)
     hint = ctx.get("hint") or None
     got = ctx.get("got") or _clip(node if used == loc else err.get("input"))
-    if typ == "missing":
+    if typ == "missing" and loc and isinstance(loc[-1], int):
+        line, col = doc.locate(loc)
+        message = "too few items"
+        expected = f"a list of at least {loc[-1] + 1} items (a vector has 3)"
+        got = f"{len(node) if isinstance(node, list) else 0} items: {_clip(node)}"
+    elif typ == "missing":
         key = loc[-1] if loc else "?"
         line, col = doc.locate(loc)
         path = used + (key,)
@@ -141,12 +146,15 @@ def _one(doc: Document, root: type[BaseModel], err: dict) -> ModelIssue:
             got = "no such key"
         elif typ in ("too_short", "too_long"):
             n_min, n_max = ctx.get("min_length"), ctx.get("max_length")
-            if n_min == n_max or n_max is None:
-                expected = f"a list of {n_min} items" if n_max == n_min else f"at least {n_min} items"
+            if typ == "too_short":
+                expected = f"a list of at least {n_min} items"
             else:
-                expected = f"a list of {n_min} to {n_max} items"
+                expected = f"a list of at most {n_max} items" + (" (a vector has 3)"
+                                                                 if n_max == 3 else "")
             got = f"{ctx.get('actual_length')} items: {_clip(node)}"
             message = "wrong number of items"
+        elif typ in _EXPECTED:
+            message = f"wrong type: {_EXPECTED[typ]} expected"
         elif typ in ("greater_than_equal", "less_than_equal", "greater_than", "less_than"):
             expected = message.replace("Input should be ", "")
     return ModelIssue(message=message, path=format_path(path), file=doc.file, line=line,

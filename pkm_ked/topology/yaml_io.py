@@ -99,6 +99,11 @@ class Document:
                 break
         return node, pos, used
 
+    def value(self, path):
+        """The plain value at ``path``, or None when the path does not reach a node."""
+        node, _, used = self.node(path)
+        return plain(node) if used == tuple(path) else None
+
     def locate(self, path) -> tuple[int | None, int | None]:
         """1-based (line, column) of the deepest node on ``path``."""
         _, pos, _ = self.node(path)
@@ -165,16 +170,22 @@ def read(path_or_text) -> Document:
         line = mark.line + 1 if mark else None
         first = err.context_mark.line + 1 if err.context_mark else None
         key = _duplicate_key(err)
+        where = _path_at_line(text, key, mark.line, mark.column) if (key and mark) else None
         raise ModelError(ModelIssue(
             message=f"duplicate key {key!r}" if key else "duplicate key",
-            path=key or "", file=file, line=line, column=mark.column + 1 if mark else None,
+            path=format_path(where) if where else (key or ""), file=file, line=line, column=mark.column + 1 if mark else None,
             expected="each key once per mapping",
             got=f"{key!r} again" + (f" (first near line {first})" if first else ""),
             hint="remove or rename one of the two entries")) from None
     except MarkedYAMLError as err:
         mark = err.problem_mark or err.context_mark
+        context = ""
+        if err.context_mark is not None and err.context:
+            context = f" ({err.context} started at line {err.context_mark.line + 1})"
+            if "flow" in err.context:  # an unclosed bracket: the fault is where it opened
+                mark = err.context_mark
         raise ModelError(ModelIssue(
-            message=f"YAML syntax error: {err.problem or err.context}",
+            message=f"YAML syntax error: {err.problem or err.context}{context}",
             file=file, line=mark.line + 1 if mark else None,
             column=mark.column + 1 if mark else None, expected="valid YAML 1.2",
             got=(err.problem or err.context or "").strip(),
@@ -191,6 +202,40 @@ def read(path_or_text) -> Document:
                                     column=1, expected="a mapping (key: value lines)",
                                     got=f"a {type(plain(tree)).__name__}: {str(tree)[:60]!r}"))
     return Document(text=text, file=file, tree=tree, data=plain(tree))
+
+
+def _path_at_line(text: str, key: str, line0: int, col0: int) -> tuple | None:
+    """The path of the key ``key`` duplicated at 0-based (``line0``, ``col0``), found in a
+    second, lenient parse (which keeps the first occurrence): the latest mapping holding
+    ``key`` in the same column before that line (block style) or on that line (flow style)."""
+    y = _yaml()
+    y.allow_duplicate_keys = True
+    try:
+        tree = y.load(io.StringIO(text))
+    except Exception:  # noqa: BLE001 - best effort: only names the path
+        return None
+    best: list = []
+
+    def walk(node, path, depth):
+        if depth > 200:
+            return
+        lc = getattr(node, "lc", None)
+        if isinstance(node, dict):
+            for k, v in node.items():
+                if str(k) == key and lc is not None:
+                    try:
+                        kl, kc = lc.key(k)
+                    except (KeyError, TypeError, AttributeError):
+                        continue
+                    if kl == line0 or (kc == col0 and kl < line0):
+                        best.append((kl, depth, path + (k,)))
+                walk(v, path + (k,), depth + 1)
+        elif isinstance(node, list):
+            for i, v in enumerate(node):
+                walk(v, path + (i,), depth + 1)
+
+    walk(tree, (), 0)
+    return max(best, key=lambda t: (t[0], t[1]))[2] if best else None
 
 
 def _duplicate_key(err: DuplicateKeyError) -> str | None:

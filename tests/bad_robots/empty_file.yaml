@@ -1,0 +1,1 @@
+# bad robot: an empty file
