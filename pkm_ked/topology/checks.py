@@ -169,9 +169,7 @@ def _limb_names(doc: Document, spec: S.RobotFile, limbs: list[FlatLimb]) -> list
     seen: dict[str, int] = {}
     for limb in limbs:
         if limb.name in seen:
-            out.append(doc.issue(limb.path + ("name",) if spec.limbs[limb.path[1]].name
-                                 else limb.path + ("pattern", "names"),
-                                 f"duplicate limb name {limb.name!r}",
+            out.append(doc.issue(limb.name_path, f"duplicate limb name {limb.name!r}",
                                  expected="unique limb names", got=f"{limb.name!r} again"))
         seen.setdefault(limb.name, limb.path[1])
     if len(limbs) < 2:

@@ -52,6 +52,8 @@ class FlatLimb:
     #: alternating FlatJoint, FlatLink, ..., as in the file (structure checked separately)
     items: list = field(default_factory=list)
     path: tuple = ()
+    #: the YAML path of this limb's name (``name``, or its item of ``pattern.names``)
+    name_path: tuple = ()
 
     @property
     def joints(self) -> list[FlatJoint]:
@@ -162,10 +164,11 @@ def expand_limbs(limbs: list[S.LimbSpec]) -> list[FlatLimb]:
         items = _flat_items(spec.chain, path + ("chain",))
         if spec.pattern is None:
             out.append(FlatLimb(spec.name or "", spec.mount, spec.platform_origin,
-                                spec.frame_joint, items, path))
+                                spec.frame_joint, items, path, path + ("name",)))
             continue
-        for name, a in zip(spec.pattern.names, spec.pattern.rotate_z):
+        for k, (name, a) in enumerate(zip(spec.pattern.names, spec.pattern.rotate_z)):
             out.append(FlatLimb(name, rotate_origin_z(spec.mount, a),
                                 rotate_origin_z(spec.platform_origin, a),
-                                spec.frame_joint, list(items), path))
+                                spec.frame_joint, list(items), path,
+                                path + ("pattern", "names", k)))
     return out

@@ -136,7 +136,10 @@ def _one(doc: Document, root: type[BaseModel], err: dict) -> ModelIssue:
             expected = ctx.get("expected")
             message = "not an allowed value"
         elif typ == "union_tag_invalid":
-            message = f"unknown {ctx.get('discriminator', 'type')}".replace("'", "")
+            d = str(ctx.get("discriminator", "type")).strip("'")
+            path = used + (d,)
+            line, col = doc.locate(path)
+            message = f"unknown {d}"
             expected = "one of " + str(ctx.get("expected_tags", ""))
             got = repr(ctx.get("tag"))
         elif typ == "union_tag_not_found":
