@@ -18,6 +18,8 @@ SO(3): ``exp_so3(w)`` (rotation vector w, rad, shape (3,)) -> R; ``log_so3(R)`` 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 __all__ = [
@@ -35,6 +37,7 @@ __all__ = [
     "left_jacobian",
     "left_jacobian_inv",
     "signed_angle",
+    "cross3",
 ]
 
 CONVENTIONS = ("ZXZ", "XYZ")
@@ -42,7 +45,8 @@ CONVENTIONS = ("ZXZ", "XYZ")
 
 def hat(w: np.ndarray) -> np.ndarray:
     """Skew matrix [w]x (3, 3) with [w]x v = w x v."""
-    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+    x, y, z = (float(v) for v in w)
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
 
 
 def _elementary(angle, i: int, j: int) -> np.ndarray:
@@ -75,8 +79,19 @@ def rot_z(angle) -> np.ndarray:
 
 def rot_axis(axis: np.ndarray, angle: float) -> np.ndarray:
     """Rotation by ``angle`` (rad) about the unit vector ``axis`` (3,), Rodrigues, (3, 3)."""
-    K = hat(axis)
-    return np.eye(3) + np.sin(angle) * K + (1.0 - np.cos(angle)) * (K @ K)
+    x, y, z = (float(v) for v in axis)
+    c, s = math.cos(angle), math.sin(angle)
+    C = 1.0 - c
+    return np.array([[c + x * x * C, x * y * C - z * s, x * z * C + y * s],
+                     [y * x * C + z * s, c + y * y * C, y * z * C - x * s],
+                     [z * x * C - y * s, z * y * C + x * s, c + z * z * C]])
+
+
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b for two 3-vectors (faster than np.cross for single vectors)."""
+    a0, a1, a2 = a.tolist()
+    b0, b1, b2 = b.tolist()
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
 
 
 def _check(convention: str) -> None:
@@ -91,9 +106,25 @@ def euler_matrix(convention: str, angles) -> np.ndarray:
     """
     _check(convention)
     a = np.asarray(angles, dtype=float)
+    if a.shape == (3,):
+        return _euler_matrix_single(convention, *a.tolist())
     if convention == "ZXZ":
         return rot_z(a[..., 0]) @ rot_x(a[..., 1]) @ rot_z(a[..., 2])
     return rot_z(a[..., 2]) @ rot_y(a[..., 1]) @ rot_x(a[..., 0])
+
+
+def _euler_matrix_single(convention: str, a0: float, a1: float, a2: float) -> np.ndarray:
+    """One Euler matrix, written out (ZXZ: Eq. (1) of the Sprint Z3 paper)."""
+    c0, s0, c1, s1, c2, s2 = (math.cos(a0), math.sin(a0), math.cos(a1), math.sin(a1),
+                              math.cos(a2), math.sin(a2))
+    if convention == "ZXZ":  # psi, theta, phi
+        return np.array([[c0 * c2 - s0 * c1 * s2, -c0 * s2 - s0 * c1 * c2, s0 * s1],
+                         [s0 * c2 + c0 * c1 * s2, -s0 * s2 + c0 * c1 * c2, -c0 * s1],
+                         [s1 * s2, s1 * c2, c1]])
+    # XYZ: Rz(a2) Ry(a1) Rx(a0)
+    return np.array([[c2 * c1, c2 * s1 * s0 - s2 * c0, c2 * s1 * c0 + s2 * s0],
+                     [s2 * c1, s2 * s1 * s0 + c2 * c0, s2 * s1 * c0 - c2 * s0],
+                     [-s1, c1 * s0, c1 * c0]])
 
 
 def euler_rate_matrix(convention: str, angles) -> np.ndarray:
@@ -102,6 +133,12 @@ def euler_rate_matrix(convention: str, angles) -> np.ndarray:
     Rz(c) y, z]."""
     _check(convention)
     a = np.asarray(angles, dtype=float)
+    if a.shape == (3,):
+        c0, s0, c1, s1 = math.cos(a[0]), math.sin(a[0]), math.cos(a[1]), math.sin(a[1])
+        c2, s2 = math.cos(a[2]), math.sin(a[2])
+        if convention == "ZXZ":
+            return np.array([[0.0, c0, s0 * s1], [0.0, s0, -c0 * s1], [1.0, 0.0, c1]])
+        return np.array([[c2 * c1, -s2, 0.0], [s2 * c1, c2, 0.0], [-s1, 0.0, 1.0]])
     E = np.zeros(a.shape[:-1] + (3, 3))
     if convention == "ZXZ":
         psi, theta = a[..., 0], a[..., 1]
@@ -226,4 +263,4 @@ def signed_angle(axis: np.ndarray, u: np.ndarray, v: np.ndarray) -> float:
     projection of ``u`` onto the plane normal to the axis to that of ``v``."""
     u_p = u - np.dot(u, axis) * axis
     v_p = v - np.dot(v, axis) * axis
-    return float(np.arctan2(np.dot(axis, np.cross(u_p, v_p)), np.dot(u_p, v_p)))
+    return float(np.arctan2(np.dot(axis, cross3(u_p, v_p)), np.dot(u_p, v_p)))

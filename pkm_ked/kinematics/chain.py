@@ -26,7 +26,7 @@ import numpy as np
 
 from ..errors import ModelError
 from ..model import Joint, Limb, Robot
-from ..rotations import exp_so3, left_jacobian, rot_axis
+from ..rotations import exp_so3, hat, left_jacobian, rot_axis
 
 __all__ = ["JointSpec", "LimbSpec", "RobotSpec", "LimbFrames", "compile_robot", "limb_frames",
            "chain_end_twists", "N_CLOSURE"]
@@ -50,6 +50,9 @@ class JointSpec:
     offset: int
     n_vars: int
     closing: bool
+    #: shortcuts for forward kinematics: the origin has no translation / no rotation
+    zero_p: bool = False
+    identity_R: bool = False
 
 
 @dataclass(frozen=True)
@@ -127,9 +130,11 @@ def _compile_joint(joint: Joint, offset: int, closing: bool) -> JointSpec:
     axis = _unit(joint.axis, f"joint {joint.key}: axis") if needs_axis else None
     axis2 = _unit(joint.axis2, f"joint {joint.key}: axis2") if joint.type == "U" else None
     n_vars = 0 if closing else joint.n_variables
-    return JointSpec(joint=joint, type=joint.type, R_origin=np.array(joint.origin.R),
-                     p_origin=np.array(joint.origin.xyz, dtype=float), axis=axis, axis2=axis2,
-                     offset=offset, n_vars=n_vars, closing=closing)
+    R_origin = np.array(joint.origin.R)
+    p_origin = np.array(joint.origin.xyz, dtype=float)
+    return JointSpec(joint=joint, type=joint.type, R_origin=R_origin, p_origin=p_origin, axis=axis,
+                     axis2=axis2, offset=offset, n_vars=n_vars, closing=closing,
+                     zero_p=not np.any(p_origin), identity_R=bool(np.array_equal(R_origin, np.eye(3))))
 
 
 def _compile_limb(limb: Limb, index: int, x_offset: int, r_offset: int) -> LimbSpec:
@@ -243,8 +248,10 @@ def limb_frames(ls: LimbSpec, q: np.ndarray) -> LimbFrames:
     R, p = ls.R_mount, ls.p_mount
     fr = LimbFrames([], [], [], [], [])
     for js in ls.joints:
-        p = p + R @ js.p_origin
-        R = R @ js.R_origin
+        if not js.zero_p:
+            p = p + R @ js.p_origin
+        if not js.identity_R:
+            R = R @ js.R_origin
         fr.p_parent.append(p)
         fr.R_parent.append(R)
         if js.closing:
@@ -279,7 +286,7 @@ def chain_end_twists(ls: LimbSpec, fr: LimbFrames, q: np.ndarray) -> np.ndarray:
             W = np.column_stack([Rp @ js.axis, fr.R_mid[k] @ js.axis2])
         else:  # S: omega = R_parent J_l(q) dq
             W = Rp @ left_jacobian(q[o:o + 3])
-        r = p_end - fr.p_child[k]
-        T[3:, o:o + W.shape[1]] = W
-        T[:3, o:o + W.shape[1]] = np.cross(W.T, r).T
+        m = W.shape[1]
+        T[3:, o:o + m] = W
+        T[:3, o:o + m] = hat(fr.p_child[k] - p_end) @ W  # omega x (p_end - p_k)
     return T

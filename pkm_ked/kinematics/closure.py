@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..rotations import euler_matrix, euler_rate_matrix, hat, left_jacobian_inv, log_so3
+from ..rotations import cross3, euler_matrix, euler_rate_matrix, hat, left_jacobian_inv, log_so3
 from .chain import LimbFrames, LimbSpec, RobotSpec, chain_end_twists, limb_frames
 
 __all__ = ["Evaluation", "platform_frame", "coords6", "evaluate", "limb_residual"]
@@ -75,22 +75,22 @@ def limb_residual(ls: LimbSpec, fr: LimbFrames, p_A: np.ndarray, R_A: np.ndarray
     R_E = fr.R_end
     r_pos = fr.p_end - p_A
     if js.type == "S":
-        return r_pos, np.zeros((0, 3))
+        return r_pos, _NO_ROWS
     if js.type == "U":
         u, w = R_E @ js.axis, R_A @ js.axis2
         r = np.array([u @ w - js.axis @ js.axis2])
-        return np.concatenate([r_pos, r]), np.cross(u, w)[None, :]
+        return np.concatenate([r_pos, r]), cross3(u, w)[None, :]
     if js.type == "R":
         w = R_A @ js.axis
         E = ls.E_perp @ R_E.T  # rows R_E e_j
-        return np.concatenate([r_pos, E @ w]), np.cross(E, w)
+        C = np.array([cross3(E[0], w), cross3(E[1], w)])
+        return np.concatenate([r_pos, E @ w]), C
     rv = log_so3(R_E.T @ R_A)
     return np.concatenate([r_pos, rv]), -left_jacobian_inv(rv) @ R_E.T
 
 
-def _G_times(C: np.ndarray, T: np.ndarray) -> np.ndarray:
-    """diag(I3, C) @ T for a (6, m) twist matrix T."""
-    return np.vstack([T[:3], C @ T[3:]])
+_NO_ROWS = np.zeros((0, 3))
+_I3 = np.eye(3)
 
 
 def evaluate(spec: RobotSpec, c6: np.ndarray, q_all: np.ndarray, jac: bool = True) -> Evaluation:
@@ -111,20 +111,21 @@ def evaluate(spec: RobotSpec, c6: np.ndarray, q_all: np.ndarray, jac: bool = Tru
         R_A = R @ ls.R_po
         r_arm = R @ ls.p_po
         res, C = limb_residual(ls, fr, p + r_arm, R_A)
-        rows = slice(ls.r_offset, ls.r_offset + ls.n_closure)
-        F[rows] = res
+        r0, r3, r1 = ls.r_offset, ls.r_offset + 3, ls.r_offset + ls.n_closure
+        F[r0:r1] = res
         if not jac:
             continue
-        Jq[rows, q0:q0 + ls.n_vars] = _G_times(C, chain_end_twists(ls, fr, q))
-        # attachment twist per platform twist component: v_A = v + omega x r_arm
-        T_tw = np.zeros((6, 6))
-        T_tw[:3, :3] = np.eye(3)
-        T_tw[:3, 3:] = -hat(r_arm)
-        T_tw[3:, 3:] = np.eye(3)
-        Jtw[rows] = -_G_times(C, T_tw)
-        # platform twist per coordinate rate: positions -> v, angles -> omega = E
-        T_c = np.zeros((6, 6))
-        T_c[:3, :3] = np.eye(3)
-        T_c[3:, 3:] = E
-        J6[rows] = Jtw[rows] @ T_c
+        T = chain_end_twists(ls, fr, q)
+        Jq[r0:r3, q0:q0 + ls.n_vars] = T[:3]
+        # residual rate per platform twist (v of the platform origin, omega):
+        # position rows -(v + omega x r_arm), orientation rows -C omega
+        H = hat(r_arm)
+        Jtw[r0:r3, :3] = -_I3
+        Jtw[r0:r3, 3:] = H
+        J6[r0:r3, :3] = -_I3
+        J6[r0:r3, 3:] = H @ E
+        if r1 > r3:
+            Jq[r3:r1, q0:q0 + ls.n_vars] = C @ T[3:]
+            Jtw[r3:r1, 3:] = -C
+            J6[r3:r1, 3:] = -C @ E
     return Evaluation(F=F, J6=J6, Jtw=Jtw, Jq=Jq, frames=frames, p=p, R=R)

@@ -8,7 +8,9 @@ child relative to parent; U: (q1, q2) with R_parent^T R_child = Rot(a1, q1) Rot(
 the angle about the axis; fixed: ().
 
 Per link (:class:`~pkm_ked.pose.LinkState`): from the centre of the joint before to the
-centre of the joint after it. Elastic: element frame x along the beam; y the start joint's
+centre of the joint after it — except that a link ending at a P joint ends at that joint's
+frame origin (its parent side), so that the stroke q is the gap between the link before and
+the P joint's centre (the moving body's point): a cylinder and its rod keep their lengths. Elastic: element frame x along the beam; y the start joint's
 child-frame x (or ``ElasticLink.y_axis`` in that frame) made orthogonal to x, or the child
 frame's y where that x is nearly parallel to the beam; z = x cross y. Rigid: the start
 joint's child frame.
@@ -24,7 +26,7 @@ import numpy as np
 from ..errors import ModelError
 from ..model import ElasticLink
 from ..pose import JointState, LimbState, LinkState
-from ..rotations import log_so3, rot_axis, signed_angle
+from ..rotations import cross3, log_so3, rot_axis, signed_angle
 from .chain import JointSpec, LimbFrames, LimbSpec
 
 __all__ = ["limb_state", "element_frame", "closing_q", "PARALLEL_SIN"]
@@ -45,11 +47,11 @@ def element_frame(p_start: np.ndarray, p_end: np.ndarray, R_child_start: np.ndar
     x = x / L
     ref = R_child_start @ (np.asarray(y_axis, float) if y_axis is not None else np.array([1.0, 0.0, 0.0]))
     ref = ref / np.linalg.norm(ref)
-    if np.linalg.norm(np.cross(ref, x)) < PARALLEL_SIN:
+    if np.linalg.norm(cross3(ref, x)) < PARALLEL_SIN:
         ref = R_child_start[:, 1]
     y = ref - (ref @ x) * x
     y /= np.linalg.norm(y)
-    return np.column_stack([x, y, np.cross(x, y)])
+    return np.column_stack([x, y, cross3(x, y)])
 
 
 def closing_q(js: JointSpec, R_parent: np.ndarray, R_child: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -96,16 +98,20 @@ def _joint_states(ls: LimbSpec, fr: LimbFrames, q: np.ndarray, p_A, R_A):
     return tuple(out)
 
 
-def _link_states(ls: LimbSpec, joints: tuple[JointState, ...]):
+def _link_states(ls: LimbSpec, fr: LimbFrames, joints: tuple[JointState, ...]):
+    """Link k runs from joint k's centre (its child-frame origin) to joint k+1's frame origin
+    (its parent side); the two differ only at a P joint, whose stroke is the gap between the
+    link before it and its centre (bridged by the joint itself)."""
     out = []
     for k, link in enumerate(ls.limb.links):
-        a, b = joints[k], joints[k + 1]
+        a = joints[k]
+        start = a.p_base.copy()
+        end = joints[k + 1].p_base.copy() if k + 1 == len(ls.joints) - 1 else np.array(fr.p_parent[k + 1])
         if isinstance(link, ElasticLink):
-            R = element_frame(a.p_base, b.p_base, a.R_base_child, link.y_axis)
+            R = element_frame(start, end, a.R_base_child, link.y_axis)
         else:
             R = a.R_base_child.copy()
-        out.append(LinkState(key=link.key, p_base_start=a.p_base.copy(),
-                             p_base_end=b.p_base.copy(), R_base_link=R))
+        out.append(LinkState(key=link.key, p_base_start=start, p_base_end=end, R_base_link=R))
     return tuple(out)
 
 
@@ -128,5 +134,5 @@ def limb_state(ls: LimbSpec, fr: LimbFrames, q: np.ndarray, p_A: np.ndarray,
     """The :class:`LimbState` of a solved limb (joint variables ``q`` (n_vars,), frames
     ``fr``, attachment frame ``p_A``, ``R_A``)."""
     joints = _joint_states(ls, fr, q, p_A, R_A)
-    return LimbState(name=ls.name, joints=joints, links=_link_states(ls, joints),
+    return LimbState(name=ls.name, joints=joints, links=_link_states(ls, fr, joints),
                      R_base_limb=_limb_frame(ls, joints))
