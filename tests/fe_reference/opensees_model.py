@@ -21,11 +21,14 @@ assembly, element or solver code), with OpenSees' own elements and constraints:
     three, or single directions along base axes, or e.g. v and w when u is a base axis):
     ``equalDOF`` of those global dofs (which is frame independent for a whole block), or
     ``fix`` of them where the other side is the ground; where one side is a rigid body's
-    slave node, the other side is tied to the body's master instead (``rigidLink bar`` for
-    the translations, ``equalDOF`` for rotations), since OpenSees 3.7's Transformation
+    slave node, the other side's rotations are tied to the body's master instead
+    (``equalDOF``: a rigid body's rotation is uniform), since OpenSees 3.7's Transformation
     handler takes no constraint chains (and its Lagrange handler rejects partial equalDOF).
+    Its translations can be tied so only where the master is at the joint centre: OpenSees'
+    ``rigidLink bar`` sets u_slave = u_master, without the theta_master x r of a rigid body.
 
-  Any other rigid set (a partial block in a rotated frame) falls back to a penalty spring of
+  Any other rigid set (a partial block in a rotated frame; the translations between an elastic
+  link and a rigid body at a point other than its master) falls back to a penalty spring of
   ``penalty_ratio`` times the model's largest stiffness of that kind; the result says which
   directions were penalized (``FEResult.penalized``) and is then not ``exact``.
 * **Rigid bodies** (the platform, rigid links, the ground), joined into clusters by
@@ -58,7 +61,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["import_opensees", "FEReaction", "FEResult", "solve_opensees", "DIRECTIONS"]
+__all__ = ["import_opensees", "FEReaction", "FEResult", "solve_opensees", "solve_reference", "DIRECTIONS"]
 
 DIRECTIONS = ("tx", "ty", "tz", "rx", "ry", "rz")
 
@@ -301,27 +304,23 @@ def solve_opensees(robot, pose, *, gravity=True, wrench=None, point=None,
                     ops.fix(other, *[1 if d in todo else 0 for d in range(1, 7)])
                     sp_fixed.setdefault(other, set()).update(todo)
                 return True
-        if not constrained(C) and C not in mp_retained:
-            ops.equalDOF(P, C, *dofs)
-            mp_constrained[C] = 1
-            mp_retained.add(P)
-            return True
-        if not constrained(P) and P not in mp_retained:
-            ops.equalDOF(C, P, *dofs)
-            mp_constrained[P] = 1
-            mp_retained.add(C)
-            return True
+        for keep, tie in ((P, C), (C, P)):
+            if not constrained(keep) and not constrained(tie) and tie not in mp_retained:
+                ops.equalDOF(keep, tie, *dofs)
+                mp_constrained[tie] = 1
+                mp_retained.add(keep)
+                return True
         # one side is a rigid body's slave: tie the other side to that body's master
         for slave, other in ((C, P), (P, C)):
             M = slave_master.get(slave)
             if M is None or constrained(other) or other in mp_retained:
                 continue
-            if block == 3:
-                ops.equalDOF(M, other, *dofs)  # a rigid body's rotations are uniform
-            elif m == 3:
-                ops.rigidLink("bar", M, other)  # translations of the body's point
-            else:
+            if block == 0 and np.linalg.norm(coords[other] - coords[M]) > 1e-12:
+                # the body's translation at the point is u_M + theta_M x r: no OpenSees
+                # constraint gives that for the translations alone (rigidLink bar ties
+                # u_other = u_M, which ignores theta_M)
                 return False
+            ops.equalDOF(M, other, *dofs)  # rotations of a rigid body are uniform
             mp_constrained[other] = 1
             return True
         return False
@@ -349,6 +348,7 @@ def solve_opensees(robot, pose, *, gravity=True, wrench=None, point=None,
 
     # ---------------------------------------------------------------- elastic links
     link_elements: dict[tuple[int, int], list[tuple[int, int, int]]] = {}  # (ele, node i, node j)
+    arms: dict[str, int] = {}  # joint key -> end node of the link before it, where not its centre
     link_weights: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}  # (W, point)
     beam_k_t, beam_k_r = [], []
     for li, limb in enumerate(robot.limbs):
@@ -361,8 +361,23 @@ def solve_opensees(robot, pose, *, gravity=True, wrench=None, point=None,
             end = joints[limb.joints[k + 1].key]["P"]
             p0 = np.asarray(ls.p_base_start, float)
             p1 = np.asarray(ls.p_base_end, float)
-            if np.linalg.norm(coords[start] - p0) > 1e-9 or np.linalg.norm(coords[end] - p1) > 1e-9:
-                raise ValueError(f"link {link.key}: its ends do not coincide with its joints' centres")
+            if np.linalg.norm(coords[start] - p0) > 1e-9:
+                raise ValueError(f"link {link.key}: its start is not its joint's centre")
+            if np.linalg.norm(coords[end] - p1) > 1e-9:
+                # the link ends short of the next joint's centre (a P joint's stroke): a rigid
+                # arm from the link's end node to the joint's parent-side node
+                joint_node = end
+                end = new_node(p1)
+                arms[limb.joints[k + 1].key] = end
+                if len(sp_fixed.get(joint_node, ())) == 6:
+                    ops.fix(end, 1, 1, 1, 1, 1, 1)
+                    sp_fixed[end] = {1, 2, 3, 4, 5, 6}
+                elif joint_node in slave_master:
+                    rigid_link(slave_master[joint_node], end)
+                elif not constrained(joint_node) and joint_node not in mp_retained:
+                    rigid_link(end, joint_node)
+                else:
+                    raise NotImplementedError(f"link {link.key}: no chain-free rigid arm to its end joint")
             R = np.asarray(ls.R_base_link, float)
             xdir = (p1 - p0) / np.linalg.norm(p1 - p0)
             if np.linalg.norm(R[:, 0] - xdir) > 1e-9:
@@ -541,8 +556,11 @@ def solve_opensees(robot, pose, *, gravity=True, wrench=None, point=None,
             candidates.append(("element", ele_force(tag)[:6]))
         if jr["parent"] in link_elements:
             tag, _, nj = link_elements[jr["parent"]][-1]
-            assert nj == P
-            candidates.append(("element", -ele_force(tag)[6:]))
+            assert nj == arms.get(key, P)
+            w_end = -ele_force(tag)[6:]
+            # move it from the link's end node to the joint centre (across the rigid arm)
+            w_end[3:] += np.cross(coords[nj] - coords[P], w_end[:3])
+            candidates.append(("element", w_end))
         rigid_dirs = {DIRECTIONS[d] for d, s in enumerate(jr["joint"].springs.status) if s == "rigid"}
         if key in zero_length and rigid_dirs <= set(penalized[key]):
             candidates.append(("spring", -ele_force(zero_length[key])[6:]))
@@ -617,3 +635,37 @@ def solve_opensees(robot, pose, *, gravity=True, wrench=None, point=None,
         n_elements=counter["ele"],
         notes=notes,
     )
+
+
+def solve_reference(robot, pose, *, ratios=(1e4, 1e5), **kwargs) -> FEResult:
+    """:func:`solve_opensees`, exact where possible; where penalty springs were needed, the
+    Richardson extrapolation of two solves at penalty ratios ``ratios`` (r2 = 10 r1): the
+    penalty error is c / ratio to first order (checked: it falls tenfold per decade until
+    round-off sets in near 1e6..1e7 for the bundled robots), so x = x2 + (x2 - x1) / 9.
+    ``notes`` then carries the size of the correction relative to the result."""
+    first = solve_opensees(robot, pose, penalty_ratio=ratios[1], **kwargs)
+    if first.exact:
+        return first
+    r1, r2 = ratios
+    if abs(r2 / r1 - 10.0) > 1e-12:
+        raise ValueError("ratios must be (r, 10 r)")
+    lo = solve_opensees(robot, pose, penalty_ratio=r1, **kwargs)
+    hi = solve_opensees(robot, pose, penalty_ratio=r2, **kwargs)
+
+    def extrapolate(a, b):
+        return b + (b - a) / 9.0
+
+    u = extrapolate(lo.platform_displacement, hi.platform_displacement)
+    reactions = {}
+    for key, rh in hi.reactions.items():
+        rl = lo.reactions[key]
+        reactions[key] = FEReaction(force=extrapolate(rl.force, rh.force),
+                                    moment=extrapolate(rl.moment, rh.moment), method=rh.method)
+    corr = float(np.max(np.abs(u - hi.platform_displacement)) / max(np.max(np.abs(u)), 1e-300))
+    hi.notes.append(f"penalty springs at ratios {r1:g} and {r2:g}, Richardson-extrapolated; "
+                    f"displacement correction {corr:.2e} relative")
+    return FEResult(platform_displacement=u, reactions=reactions,
+                    joint_displacements=hi.joint_displacements, penalized=hi.penalized,
+                    constraints=hi.constraints, reaction_consistency=hi.reaction_consistency,
+                    platform_equilibrium=hi.platform_equilibrium, n_nodes=hi.n_nodes,
+                    n_elements=hi.n_elements, notes=hi.notes)
