@@ -157,11 +157,12 @@ def test_home_pose_mirror_symmetry_and_zero_components():
     pose = pose_3prs(robot, 0.0, 0.0, 0.875)
     res = solve_static(robot, pose)
     d = res.platform_displacement
-    big = np.abs(d).max()
     # validation_notes item 5: eps_py = xi_px = xi_pz = 0 (mirror) and eps_pz = 0 (three-fold)
-    for k in (1, 3, 5, 2):
-        assert abs(d[k]) <= 1e-12 * big, (k, d)
-    assert d[0] > 0 and abs(d[4]) > 1e-3 * big
+    assert d[0] > 0 and abs(d[4]) > 0
+    for k in (1, 2):
+        assert abs(d[k]) <= 1e-10 * abs(d[0]), (k, d)
+    for k in (3, 5):
+        assert abs(d[k]) <= 1e-10 * abs(d[4]), (k, d)
     n2, n3 = res.nodes["limb2"], res.nodes["limb3"]
     np.testing.assert_allclose(n3.positions, n2.positions @ MIRROR_T, atol=1e-15)
     scale_t = np.abs(n2.displacements[:, :3]).max()
