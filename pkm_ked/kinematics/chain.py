@@ -19,6 +19,7 @@ order (U: q1, q2; S: rotation vector components).
 
 from __future__ import annotations
 
+import functools
 import weakref
 from dataclasses import dataclass
 
@@ -196,8 +197,15 @@ def compile_robot(robot: Robot) -> RobotSpec:
         return hit[1]
     spec = _build(robot)
     key = id(robot)
-    _CACHE[key] = (weakref.ref(robot, lambda _r, key=key: _CACHE.pop(key, None)), spec)
+    _CACHE[key] = (weakref.ref(robot, functools.partial(_forget, key=key, cache=_CACHE)), spec)
     return spec
+
+
+def _forget(ref: weakref.ref, key: int, cache: dict) -> None:
+    """Drop a collected robot's entry (not a newer robot's that reused the id)."""
+    entry = cache.get(key)
+    if entry is not None and entry[0] is ref:
+        del cache[key]
 
 
 @dataclass

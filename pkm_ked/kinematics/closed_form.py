@@ -120,7 +120,7 @@ def _prs(ls: LimbSpec, p_A: np.ndarray) -> LimbIK:
     dist = float(np.linalg.norm(D - nD * n))
     roots = _stroke_roots(
         nD, float(D @ D) - l * l, ls, "|C_iB_i| = l",
-        f"|C_iB_i| = l has no real solution: distance of B_i from the guideway {dist:.4g} m > l = {l:.4g} m",
+        f"|C_iB_i| = l has no real solution: distance of B_i from the guideway {dist:.6g} m > l = {l:.6g} m",
         "the S centre is too far from the guideway line: reduce the tilt, or bring the pose back into the workspace")
     init_P, init_R = _initial(jP, 1), _initial(jR, 1)
     side = _pick(roots, None if init_P is None else init_P[0])

@@ -6,9 +6,12 @@ joints]; residuals: every limb's loop-closure equations (:mod:`.closure`). Solve
 Gauss-Newton steps to the ``tolerances.closure_position_m`` level.
 
 Initial guess: a previous :class:`~pkm_ked.pose.Pose` (``initial=``, a warm start: it keeps
-that pose's assembly branch); otherwise dependent coordinates 0 and each limb's joints from
-its closed form (:mod:`.closed_form`, branch picked by ``Joint.initial``) where the chain is
-recognized, else ``Joint.initial`` values, else 0.
+that pose's assembly branch); otherwise dependent positions 0, dependent angles those closest
+to the home orientation (:func:`dependent_guess`), and each limb's joints from its closed
+form (:mod:`.closed_form`, branch picked by ``Joint.initial``) where the chain is recognized,
+else ``Joint.initial`` values, else 0. If that cold start does not close the loops, the pose
+is reached by continuation from home (:func:`_continuation`) before it is declared out of
+reach; the error then describes the least-squares compromise at the requested pose.
 """
 
 from __future__ import annotations
@@ -25,6 +28,7 @@ from ..pose import Pose
 from ..tolerances import tolerances as _tol
 from .chain import LimbSpec, RobotSpec, compile_robot
 from .closed_form import LimbUnreachable, closed_form_ik, limb_pattern
+from ..rotations import euler_derivatives, euler_matrix
 from .closure import Evaluation, coords6, evaluate
 from .state import limb_state
 
@@ -93,11 +97,51 @@ def _x_from_pose(spec: RobotSpec, pose: Pose) -> np.ndarray:
     return x
 
 
+def _reference_rotation(spec: RobotSpec) -> np.ndarray:
+    """The platform orientation at the home independent values with dependent angles 0."""
+    home = np.array([c.home for c in spec.robot.pose_spec.independent])
+    c6 = coords6(spec, home, np.zeros(spec.n_x))
+    return euler_matrix(spec.robot.pose_spec.convention, c6[3:])
+
+
+def dependent_guess(spec: RobotSpec, ind: np.ndarray) -> np.ndarray:
+    """Initial dependent coordinates (n_dep,): positions 0; angles those bringing the
+    platform orientation closest (Frobenius) to the home reference orientation — a grid of
+    8 values per dependent angle, then Gauss-Newton. For the 3-PRS this gives phi = -psi,
+    the zero-twist orientation that Eq. (4) confirms."""
+    x = np.zeros(spec.n_x)
+    dep_ang = [k for k, i in enumerate(spec.dep_index) if i >= 3]
+    if not dep_ang:
+        return x[:spec.n_dep]
+    conv = spec.robot.pose_spec.convention
+    R_ref = _reference_rotation(spec)
+    cols = [spec.dep_index[k] for k in dep_ang]
+    grid = np.stack(np.meshgrid(*[np.arange(8) * (np.pi / 4) - np.pi] * len(cols), indexing="ij"),
+                    axis=-1).reshape(-1, len(cols))
+    base = coords6(spec, ind, x)
+    angles = np.repeat(base[None, 3:], len(grid), axis=0)
+    angles[:, [c - 3 for c in cols]] = grid
+    cost = np.sum((euler_matrix(conv, angles) - R_ref) ** 2, axis=(1, 2))
+    a = angles[int(np.argmin(cost))]
+    for _ in range(8):
+        D = euler_derivatives(conv, a)[[c - 3 for c in cols]]
+        r = (euler_matrix(conv, a) - R_ref).ravel()
+        J = D.reshape(len(cols), 9).T
+        step = np.linalg.lstsq(J, r, rcond=None)[0]
+        a[[c - 3 for c in cols]] -= step
+        if np.max(np.abs(step)) < 1e-12:
+            break
+    out = x[:spec.n_dep]
+    out[dep_ang] = a[[c - 3 for c in cols]]
+    return out
+
+
 def initial_x(spec: RobotSpec, ind: np.ndarray, values: dict, initial: Pose | None = None) -> np.ndarray:
     """The initial guess x0 (n_x,) (see the module doc)."""
     if initial is not None:
         return _x_from_pose(spec, initial)
     x = np.zeros(spec.n_x)
+    x[:spec.n_dep] = dependent_guess(spec, ind)
     c6 = coords6(spec, ind, x)
     ev = evaluate(spec, c6, x[spec.n_dep:], jac=False)
     for ls in spec.limbs:
@@ -151,16 +195,50 @@ def _polish(prob: _Problem, x: np.ndarray, n_iter: int = 4) -> np.ndarray:
     return x
 
 
-def _solve_x(spec: RobotSpec, ind: np.ndarray, x0: np.ndarray) -> tuple[np.ndarray, Evaluation]:
+def _solve_x(spec: RobotSpec, ind: np.ndarray, x0: np.ndarray,
+             max_nfev: int | None = None) -> tuple[np.ndarray, Evaluation]:
+    """Levenberg-Marquardt from x0 (analytic Jacobian), then the Gauss-Newton polish."""
     prob = _Problem(spec, ind)
     x = x0
     if np.max(np.abs(prob.fun(x0))) > _tol.closure_position_m:
         method = "lm" if spec.n_res >= spec.n_x else "trf"
         res = least_squares(prob.fun, x0, jac=prob.jac, method=method, xtol=1e-15, ftol=1e-15,
-                            gtol=1e-15, max_nfev=100 * (spec.n_x + 1))
+                            gtol=1e-15, max_nfev=max_nfev or 50 * (spec.n_x + 1))
         x = res.x
     x = _polish(prob, x)
     return x, prob.eval(x)
+
+
+def _closed(ev: Evaluation) -> bool:
+    return bool(np.all(np.isfinite(ev.F))
+                and np.max(np.abs(ev.F), initial=0.0) <= ACCEPT_FACTOR * _tol.closure_position_m)
+
+
+def _continuation(spec: RobotSpec, ind: np.ndarray, values: dict):
+    """Solve from the home pose along the straight path to ``ind`` in independent-coordinate
+    space (steps of 1/8, halved on failure down to 1/128), warm-starting each step. Returns
+    (x, ev) at the target — the last attempt, closed or not — or None if home fails."""
+    home = np.array([c.home for c in spec.robot.pose_spec.independent])
+    try:
+        x, ev = _solve_x(spec, home, initial_x(spec, home, values))
+    except LimbUnreachable:
+        return None
+    if not _closed(ev):
+        return None
+    t, step = 0.0, 0.125
+    while t < 1.0:
+        t_new = min(1.0, t + step)
+        x_new, ev_new = _solve_x(spec, home + t_new * (ind - home), x, max_nfev=20 * (spec.n_x + 1))
+        if _closed(ev_new):
+            t, x, ev = t_new, x_new, ev_new
+            step = min(0.25, 2.0 * step)
+        elif step > 1.0 / 128:
+            step *= 0.5
+        else:
+            break
+    if t < 1.0:  # stuck: the best least-squares compromise at the target from the last good x
+        return _solve_x(spec, ind, x)
+    return x, ev
 
 
 def _limb_gap(ls: LimbSpec, F: np.ndarray) -> tuple[float, float]:
@@ -196,6 +274,8 @@ def _prs_label(ls: LimbSpec, lstate) -> str:
     jP = ls.joints[0]
     n = ls.R_mount @ jP.R_origin @ jP.axis
     C, B = lstate.joints[1].p_base, lstate.joints[2].p_base
+    if abs(B[2] - C[2]) < 1e-9:
+        return "carriage level with the S joint: the two branches meet"
     if abs(n[2]) >= 0.5:
         return "carriage below the platform" if B[2] > C[2] else "carriage above the platform"
     return ("carriage on the base side of the S joint" if n @ (B - C) > 0
@@ -247,7 +327,11 @@ def solve_pose(robot: Robot, coords: Mapping[str, float] | None = None, *, check
     ind, values = validate_coords(robot, coords, check_range)
     x0 = initial_x(spec, ind, values, initial)
     x, ev = _solve_x(spec, ind, x0)
-    if not np.all(np.isfinite(ev.F)) or np.max(np.abs(ev.F), initial=0.0) > ACCEPT_FACTOR * _tol.closure_position_m:
+    if not _closed(ev) and initial is None:
+        alt = _continuation(spec, ind, values)
+        if alt is not None:
+            x, ev = alt
+    if not _closed(ev):
         raise _diagnose(spec, ev, values)
     pose = _build_pose(spec, ind, values, x, ev)
     if check_singular:
