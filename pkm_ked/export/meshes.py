@@ -257,8 +257,8 @@ def payload_mesh(payload: Payload, *, density: float = 7850.0) -> trimesh.Trimes
 
 
 def typical_size(robot: Robot) -> float:
-    """A drawing size for joint markers and carriages, m: 1.5 times the median outer section
-    dimension of the elastic links (0.03 m without elastic links)."""
+    """A drawing size for joint markers and carriages, m: the median outer section dimension
+    of the elastic links (0.03 m without elastic links)."""
     dims = [section_shape(s).extent for limb in robot.limbs for link in limb.links
             if isinstance(link, ElasticLink) for s in link.sections]
-    return 1.5 * float(np.median(dims)) if dims else 0.03
+    return float(np.median(dims)) if dims else 0.03

@@ -43,7 +43,7 @@ COLORS = {
     "rigid": (0.55, 0.55, 0.58, 1.0),
     "platform": (0.93, 0.60, 0.20, 1.0),
     "payload": (0.60, 0.40, 0.70, 1.0),
-    "joint": (0.20, 0.20, 0.22, 1.0),
+    "joint": (0.30, 0.30, 0.33, 1.0),
     "base": (0.40, 0.40, 0.40, 1.0),
 }
 
@@ -192,7 +192,7 @@ def build_tree(robot: Robot, pose: Pose, *, segments: int = M.DEFAULT_SEGMENTS, 
     pl = robot.platform
     bodies["platform"].inertial = MassProperties(float(pl.mass), np.asarray(pl.center_of_mass, float),
                                                  np.asarray(pl.inertia, float))
-    bodies["platform"].structure = M.platform_mesh(robot, size)
+    bodies["platform"].structure = M.platform_mesh(robot, 0.6 * size)
     for payload in robot.payloads:
         name = _unique(f"payload.{payload.name}", taken)
         bodies[name] = Body(name, kind="payload", structure=M.payload_mesh(payload),

@@ -102,6 +102,7 @@ def export_urdf(robot: Robot, pose: Pose, path, *, segments: int = DEFAULT_SEGME
     """Write the URDF, meshes, closures and joint values of ``robot`` at ``pose`` (see the
     module docstring); ``segments`` sides per circle in the meshes."""
     path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
     tree = build_tree(robot, pose, segments=segments, tree_limb=tree_limb)
     mesh_dir = mesh_dir_for(path)
     mesh_dir.mkdir(parents=True, exist_ok=True)

@@ -1,0 +1,141 @@
+"""Commands ``export`` (URDF + closures, GLB, HTML) and ``render`` (PNG pictures)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from . import friendly
+
+__all__ = ["register", "pose_coords"]
+
+
+def pose_coords(robot, text: str) -> dict[str, float]:
+    """``"psi=0,theta=10deg,p_z=875mm"`` -> SI floats, each checked against its coordinate's
+    kind (length or angle) in the robot's pose specification; bare numbers are SI."""
+    from ..errors import ModelError
+    from ..units import ANGLE, LENGTH, to_si
+
+    spec = robot.pose_spec
+    kinds = {c.name: c.kind for c in spec.independent}
+    for n in spec.position_names:
+        kinds.setdefault(n, "length")
+    for n in spec.angle_names:
+        kinds.setdefault(n, "angle")
+    out: dict[str, float] = {}
+    for item in (s for s in text.split(",") if s.strip()):
+        if "=" not in item:
+            raise ModelError(f"cannot read the pose assignment {item!r}", path="--pose",
+                             expected="name=value[unit], comma separated (psi=0,theta=10deg,p_z=875mm)",
+                             got=repr(item))
+        name, value = (s.strip() for s in item.split("=", 1))
+        if name not in kinds:
+            raise ModelError(f"unknown pose coordinate {name!r}", path="--pose",
+                             expected="one of " + ", ".join(c.name for c in spec.independent), got=repr(name))
+        try:
+            out[name] = float(value)  # a bare number is SI
+        except ValueError:
+            out[name] = to_si(value, LENGTH if kinds[name] == "length" else ANGLE)
+    return out
+
+
+def _size(text: str) -> tuple[int, int]:
+    from ..errors import ModelError
+
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+        if w < 16 or h < 16:
+            raise ValueError
+    except ValueError:
+        raise ModelError("cannot read the image size", path="--size", expected="WIDTHxHEIGHT in pixels, e.g. 1600x1200",
+                         got=repr(text)) from None
+    return w, h
+
+
+def register(app: typer.Typer) -> None:
+    @app.command()
+    @friendly
+    def export(
+        file: Path = typer.Argument(..., help="robot file (YAML)"),
+        pose: str = typer.Option("", "--pose", help="independent pose coordinates, e.g. psi=0,theta=10deg,p_z=875mm"),
+        urdf: Optional[Path] = typer.Option(None, "--urdf", help="spanning-tree URDF; writes .closures.yaml, "
+                                            ".joint_values.yaml and <stem>_meshes/ beside it"),
+        glb: Optional[Path] = typer.Option(None, "--glb", help="3D scene as binary glTF"),
+        html: Optional[Path] = typer.Option(None, "--html", help="self-contained HTML 3D viewer (no network)"),
+        segments: int = typer.Option(128, "--segments", min=8, help="polygon sides per circle in the URDF meshes"),
+    ):
+        """Export the machine at a pose: URDF (+ loop closures), GLB scene, HTML viewer."""
+        from ..errors import ModelError
+        from ..topology import load_robot
+
+        if urdf is None and glb is None and html is None:
+            raise ModelError("nothing to export", path="export", expected="at least one of --urdf, --glb, --html")
+        robot = load_robot(str(file))
+        p = robot.pose(**pose_coords(robot, pose))
+        typer.echo(f"{robot.name}: " + ", ".join(f"{k}={v:.6g}" for k, v in p.coords.items()) + " (m, rad)")
+        if urdf is not None:
+            from ..export import export_urdf
+
+            ex = export_urdf(robot, p, urdf, segments=segments)
+            typer.echo(f"wrote {ex.urdf} ({len(ex.tree.bodies)} links, {len(ex.tree.joints)} joints; platform on "
+                       f"{ex.tree.tree_limb}), {len(ex.meshes)} meshes in {ex.meshes[0].parent if ex.meshes else '-'}")
+            cuts = ", ".join(f"{c.joint} ({c.type})" for c in ex.tree.cuts) or "none"
+            typer.echo(f"wrote {ex.closures}: cuts {cuts}")
+            typer.echo(f"wrote {ex.joint_values}")
+        if glb is not None:
+            from ..export.scene import export_glb
+
+            typer.echo(f"wrote {export_glb(robot, p, glb)}")
+        if html is not None:
+            from ..export.scene import export_html
+
+            typer.echo(f"wrote {export_html(robot, p, html)}")
+
+    @app.command()
+    @friendly
+    def render(
+        file: Path = typer.Argument(..., help="robot file (YAML)"),
+        pose: str = typer.Option("", "--pose", help="independent pose coordinates, e.g. psi=0,theta=10deg,p_z=875mm"),
+        output: Path = typer.Option(..., "-o", "--output", help="PNG file to write"),
+        load: str = typer.Option("none", "--load", help="gravity: draw the static deflection under gravity; none"),
+        mode: Optional[int] = typer.Option(None, "--mode", min=1, help="draw mode shape N (1 = lowest)"),
+        scale: Optional[float] = typer.Option(None, "--scale", min=0.0, help="displacement magnification "
+                                              "(default: the largest drawn at about 6 % of the machine)"),
+        size: str = typer.Option("1600x1200", "--size", help="image size WIDTHxHEIGHT, pixels"),
+        elev: float = typer.Option(22.0, "--elev", help="view elevation, degrees"),
+        azim: float = typer.Option(-55.0, "--azim", help="view azimuth, degrees"),
+        up: str = typer.Option("gravity", "--up", help="axis drawn upwards: x, y, z, -x, -y, -z or gravity"),
+    ):
+        """Draw the machine at a pose (PNG): undeformed, deflected under gravity, or a mode shape."""
+        from ..errors import ModelError
+        from ..render import mode_field, render as draw
+        from ..topology import load_robot
+
+        if load not in ("none", "gravity"):
+            raise ModelError("unknown load", path="--load", expected="gravity or none", got=repr(load))
+        if mode is not None and load != "none":
+            raise ModelError("--mode and --load exclude each other", path="--mode",
+                             hint="a mode shape is drawn without a load")
+        w_h = _size(size)
+        robot = load_robot(str(file))
+        p = robot.pose(**pose_coords(robot, pose))
+        field, label = None, ""
+        if load == "gravity":
+            from ..solvers.static import solve_static
+
+            field, label = solve_static(robot, p, gravity=True), "static deflection under gravity"
+        elif mode is not None:
+            try:
+                from .. import modes as modal  # the modal-analysis entry point, when present
+            except ImportError:
+                modal = None
+            compute = getattr(modal, "modes", modal) if modal is not None else None
+            if not callable(compute):
+                raise ModelError("modal analysis is not available in this version", path="--mode",
+                                 hint="draw the static deflection with --load gravity")
+            field = mode_field(compute(robot, p, mode), mode - 1)
+        info = draw(robot, p, output, field=field, scale=scale, size_px=w_h, elev=elev, azim=azim, up=up, label=label)
+        typer.echo(f"wrote {info.path} ({info.size_px[0]}x{info.size_px[1]} px, {info.n_faces} triangles)")
+        typer.echo(info.caption)
