@@ -179,7 +179,11 @@ def parse_quantity(value) -> tuple[float, Dim]:
         raise UnitError("expected a quantity, got a boolean", expected="a number or "
                         "'<number> <unit>'", got=repr(value))
     if isinstance(value, (int, float)):
-        return float(value), None
+        try:
+            return float(value), None
+        except OverflowError:
+            raise UnitError("the number is too large", expected="a finite number",
+                            got=f"an integer of {len(str(value))} digits") from None
     if not isinstance(value, str):
         raise UnitError("expected a quantity", expected="a number or '<number> <unit>'",
                         got=f"{type(value).__name__} {value!r}")

@@ -9,6 +9,7 @@ files become a :class:`pkm_ked.errors.ModelError` with the line.
 from __future__ import annotations
 
 import io
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -164,7 +165,15 @@ def read(path_or_text) -> Document:
     """Read a robot file (a path, or YAML text) into a :class:`Document`."""
     text, file = _source(path_or_text)
     try:
-        tree = _yaml().load(io.StringIO(text))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # e.g. a redefined anchor: YAML allows it
+            tree = _yaml().load(io.StringIO(text))
+        data = plain(tree)
+    except RecursionError:
+        raise ModelError(ModelIssue(message="the YAML is nested too deeply or is recursive",
+                                    file=file, line=1, column=1, expected="a robot file "
+                                    "(a few levels of mappings and lists)",
+                                    got="nesting deeper than Python's recursion limit")) from None
     except DuplicateKeyError as err:
         mark = err.problem_mark
         line = mark.line + 1 if mark else None
@@ -201,7 +210,7 @@ def read(path_or_text) -> Document:
         raise ModelError(ModelIssue(message="a robot file is a YAML mapping", file=file, line=1,
                                     column=1, expected="a mapping (key: value lines)",
                                     got=f"a {type(plain(tree)).__name__}: {str(tree)[:60]!r}"))
-    return Document(text=text, file=file, tree=tree, data=plain(tree))
+    return Document(text=text, file=file, tree=tree, data=data)
 
 
 def _path_at_line(text: str, key: str, line0: int, col0: int) -> tuple | None:
