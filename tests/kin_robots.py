@@ -192,3 +192,22 @@ def ups3_up(r_b=0.3, r_p=0.15, l_bc=0.3, l_cd=0.2, offset=0.05, l_up=0.5, pz_hom
                                  PoseCoordinate("z", "length", pz_home - 0.1, pz_home + 0.1, pz_home)))
     return Robot(name="3UPS/UP (test)", limbs=tuple(limbs), platform=platform(), payloads=(),
                  gravity=np.array([0, 0, -9.81]), pose_spec=spec)
+
+
+def rrs3(r_b=0.4, r_p=0.2, l1=0.4, l2=0.5, pz_home=0.6) -> Robot:
+    """A 3-RRS (no closed form: the numeric solver alone): actuated R at the base with a
+    tangential axis, a passive R elbow parallel to it, S at the platform. Joint.initial picks
+    the elbow-out branch."""
+    limbs = []
+    for i in range(3):
+        name, b = f"arm{i + 1}", beta(i)
+        joints = (joint(name, "R1", "R", xyz=(r_b, 0, 0), rpy=(0, 0, math.pi / 2), axis=(1, 0, 0),
+                        actuated=True, initial=(0.5,)),
+                  joint(name, "R2", "R", xyz=(0, 0, l1), axis=(1, 0, 0), initial=(-1.0,)),
+                  joint(name, "S", "S", xyz=(0, 0, l2)))
+        links = (elastic(name, "upper"), elastic(name, "lower"))
+        limbs.append(Limb(name=name, mount=Origin(rpy=(0, 0, b)), joints=joints, links=links,
+                          platform_origin=Origin(xyz=_rz((r_p, 0, 0), b), rpy=(0, 0, b))))
+    return Robot(name="3-RRS (test)", limbs=tuple(limbs), platform=platform(), payloads=(),
+                 gravity=np.array([0, 0, -9.81]),
+                 pose_spec=zxz_spec(pz_range=(0.5, 0.7), pz_home=pz_home, theta_max=math.radians(20)))
