@@ -272,18 +272,24 @@ def test_sprint_z3_variants_match_opensees(opensees, variant):
         _check(robot, pose, load_args, keys)
 
 
+POLISHING_POSES = {"home": dict(), "x0.2_y-0.1_z1.05": dict(x=0.2, y=-0.1, z=1.05),
+                   "x-0.3_y0.25_z1.18": dict(x=-0.3, y=0.25, z=1.18)}
+
+
 @pytest.mark.parametrize("load", sorted(LOADS))
-def test_polishing_robot_home_matches_opensees(opensees, load):
-    """The 3UPS/UP robot at home: its U joints' rigid rotation about the normal of their axes,
+@pytest.mark.parametrize("pose_name", list(POLISHING_POSES))
+def test_polishing_robot_matches_opensees(opensees, pose_name, load):
+    """The 3UPS/UP robot (home and two off-centre poses): its U joints' rigid rotation about
+    the normal of their axes,
     the composite S's rigid bending at D and its rigid translations at A (a rotating rigid
     platform) have no exact OpenSees form, so the reference uses penalty springs at two ratios
     and extrapolates (see fe_reference.opensees_model.solve_reference)."""
     load_robot, _ = _library()
     robot = load_robot(ROBOTS / "polishing_5dof.yaml")
-    pose = robot.pose()
+    pose = robot.pose(**POLISHING_POSES[pose_name])
     keys = [j.key for limb in robot.limbs for j in limb.joints]
     record = {}
     _, ref = _check(robot, pose, _load_args(load, pose), keys, record)
     assert not ref.exact
-    print(f"polishing home {load}: displacement {record['displacement']:.2e}, "
+    print(f"polishing {pose_name} {load}: displacement {record['displacement']:.2e}, "
           f"reactions {record['reactions']:.2e} ({record['worst_joint']}); {ref.notes[-1]}")
