@@ -245,3 +245,15 @@ def test_element_frame_rules():
     # ElasticLink.y_axis given in the child frame, made orthogonal to the beam
     R = element_frame(start, end, R_child, y_axis=np.array([0.0, 1.0, 1.0]))
     np.testing.assert_allclose(R[:, 1], R_child[:, 1], atol=1e-15)
+
+
+def test_unreachable_without_closed_form_names_limb():
+    """3-RRS: |R1 B_i| <= l1 + l2 = 0.9 m is violated at p_z = 1.0 m (|R1 B_i| >= 1.0 m);
+    the numeric solver's error names a limb and the closing S joint."""
+    robot = kr.rrs3()
+    with pytest.raises(KinematicsError) as exc:
+        solve_pose(robot, dict(p_z=1.0), check_range=False)
+    err = exc.value
+    assert err.limb in {"arm1", "arm2", "arm3"}
+    assert "closing S joint" in err.constraint and "position gap" in err.constraint
+    assert err.hint
