@@ -59,6 +59,7 @@ CASES = {
     "unknown_material": (41, "limbs[0].chain[3].link.elastic.material", "steel", "stel"),
     "unknown_section": (41, "limbs[0].chain[3].link.elastic.section", "body", "bod"),
     "unknown_spring_direction": (47, "limbs[0].chain[4].joint.springs.tw", "rz", "tw"),
+    "unreachable": (47, "limbs[0].platform_origin", "0.692404 m", "0.55 m"),
     "unknown_unit": (38, "limbs[0].chain[2].joint.springs.tx", "prefixes", "furlong"),
     "vector_too_long": (5, "gravity", "3 items", "4 items"),
     "vector_too_short": (45, "limbs[0].chain[4].joint.origin.xyz", "3 items", "2 items"),

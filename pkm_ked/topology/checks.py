@@ -13,7 +13,7 @@ import numpy as np
 from .. import units as U
 from ..errors import ModelIssue
 from . import schema as S
-from .expand import FlatJoint, FlatLimb, FlatLink, free_directions
+from .expand import FlatJoint, FlatLimb, FlatLink, _rpy_matrix, free_directions
 from .yaml_io import Document
 
 __all__ = ["check", "CLOSURE_EQUATIONS", "element_kinds"]
@@ -252,6 +252,37 @@ def _mobility(doc: Document, spec: S.RobotFile, limbs: list[FlatLimb]) -> list[M
     return []
 
 
+def _reach(doc: Document, spec: S.RobotFile, limbs: list[FlatLimb], values: dict) -> list[ModelIssue]:
+    """A cheap reachability bound at the home pose, for limbs without a prismatic joint and
+    position coordinates that are all independent: the chain's length (the sum of its joint
+    offsets) must be at least |first joint centre - platform origin| - |platform point|,
+    whatever the platform orientation."""
+    if any(n not in values for n in spec.pose.position):
+        return []
+    p_home = np.array([values[n][3] for n in spec.pose.position])
+    out = []
+    seen = set()
+    for limb in limbs:
+        joints = limb.joints
+        if any(j.type == "P" for j in joints) or limb.path in seen:
+            continue
+        R0 = _rpy_matrix(limb.mount.rpy)
+        start = np.asarray(limb.mount.xyz) + R0 @ np.asarray(joints[0].origin.xyz)
+        reach = sum(float(np.linalg.norm(j.origin.xyz)) for j in joints[1:])
+        need = float(np.linalg.norm(p_home - start)) - float(np.linalg.norm(
+            limb.platform_origin.xyz))
+        if reach < need - 1e-9:
+            out.append(doc.issue(limb.path + ("platform_origin",), f"limb {limb.name!r} cannot "
+                                 "reach the platform at the home pose",
+                                 expected=f"chain length >= {need:.6g} m (distance from its "
+                                 "first joint to the platform point, any orientation)",
+                                 got=f"chain length {reach:.6g} m",
+                                 hint="check the joint origins, platform_origin and the home "
+                                 "pose"))
+            seen.add(limb.path)  # pattern copies: report the file's limb once
+    return out
+
+
 def check(doc: Document, spec: S.RobotFile, limbs: list[FlatLimb]) -> list[ModelIssue]:
     """Every semantic issue of the file (empty when it is consistent)."""
     out = _names(doc, spec) + _limb_names(doc, spec, limbs)
@@ -264,5 +295,7 @@ def check(doc: Document, spec: S.RobotFile, limbs: list[FlatLimb]) -> list[Model
     out += pose_values(doc, spec)[1]
     if not out:  # the count is meaningful only for an otherwise consistent file
         out += _mobility(doc, spec, limbs)
+    if not out:
+        out += _reach(doc, spec, limbs, pose_values(doc, spec)[0])
     out.sort(key=lambda i: (i.line or 0, i.column or 0))
     return out
