@@ -36,9 +36,9 @@ source:
     - path: limbs[0].chain[2].joint
       value: prismatic split at C_i, gap q = |A_i B_i| - 0.95 m (0.17805 m at home)
       reason: >-
-        the paper treats C_i as a rigid connection (Section 4.2); the leg length in the
-        workspace (x, y within 350 mm, z 1000..1200 mm) is about 1.0..1.39 m, so the gap
-        stays within 0.05..0.44 m: BC and CD keep fixed lengths, the gap is rigid.
+        the paper treats C_i as a rigid connection (Section 4.2); BC and CD keep fixed
+        lengths and the gap is rigid. Over the workspace box (x, y within 350 mm, z 1000..1200
+        mm) the gap stays positive: 0.018 m (x = y = 350 mm, z = 1000 mm) to 0.51 m.
     - path: limbs[0].chain[0].joint
       value: U at B_i, first axis base y, second axis u_i (x after the first rotation)
       reason: >-

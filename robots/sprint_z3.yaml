@@ -121,5 +121,5 @@ limbs:
           origin: {xyz: [0, 0, 550 mm]}
           spring_frame: parent         # the limb frame (u, v, w)
           springs: {tx: 23 N/um, ty: 23 N/um, tz: 623 N/um}
-    platform_origin: {xyz: [250 mm, 0, 0]}        # b_i at r_p, rotated by beta_i about w
+    platform_origin: {xyz: [250 mm, 0, 0], rpy: [0, 0, 90 deg]}  # b_i at r_p; S child frame = limb frame at home
     frame_joint: R
