@@ -38,7 +38,7 @@ source:
       reason: >-
         the paper treats C_i as a rigid connection (Section 4.2); BC and CD keep fixed
         lengths and the gap is rigid. Over the workspace box (x, y within 350 mm, z 1000..1200
-        mm) the gap stays positive: 0.018 m (x = y = 350 mm, z = 1000 mm) to 0.51 m.
+        mm) the gap stays positive: 0.018 m (x = 350 mm, y = ±350 mm, z = 1000 mm) to 0.51 m.
     - path: limbs[0].chain[0].joint
       value: U at B_i, first axis base y, second axis u_i (x after the first rotation)
       reason: >-
