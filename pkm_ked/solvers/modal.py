@@ -1,0 +1,181 @@
+"""Modal analysis: natural frequencies and mass-normalized mode shapes at one pose.
+
+The undamped free vibration of the assembled robot about a pose, K u = omega^2 M u subject to
+the rigid constraints C u = 0, is solved on the constraints' null space u = Z y
+(:func:`pkm_ked.assembly.eliminate`, the same exact elimination as the statics):
+
+    K_r y = omega^2 M_r y,   K_r = Z^T K Z,   M_r = Z^T M Z.
+
+Small models (up to :data:`DENSE_MAX` reduced dof) use the dense symmetric-definite solver
+``scipy.linalg.eigh`` (only the ``n`` lowest pairs); large ones the Lanczos solver
+``scipy.sparse.linalg.eigsh`` in shift-invert mode about sigma = 0 (one sparse factorization
+of K_r). Mode shapes are mass-normalized: Phi^T M Phi = I, Phi^T K Phi = diag(omega^2).
+
+A massless dof (a rigid link of zero mass that is free to move) makes M_r singular; the
+dense path then solves the reciprocal problem M_r y = mu K_r y (mu = 1/omega^2, K_r positive
+definite), which simply leaves out the infinite frequencies.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+from scipy.sparse.linalg import eigsh
+
+from ..assembly import assemble, eliminate
+from ..errors import SolverError
+
+__all__ = ["ModalResult", "LimbModeShapes", "modes", "modes_of", "reduced_matrices", "DENSE_MAX"]
+
+#: up to this many reduced dof the dense eigensolver is used
+DENSE_MAX = 1500
+
+
+@dataclass(frozen=True)
+class LimbModeShapes:
+    """A limb's nodes, base to platform, and their motion in each mode.
+
+    ``positions`` (n_nodes, 3) m, base frame; ``shapes`` (n_modes, n_nodes, 6): u v w (m)
+    and rx ry rz (rad) per unit modal coordinate (mass-normalized modes, so per
+    sqrt(kg*m^2)), base frame; ``labels`` ``"<link key>[i]"`` as in StaticResult.nodes."""
+
+    limb: str
+    labels: tuple[str, ...]
+    positions: np.ndarray
+    shapes: np.ndarray
+
+
+@dataclass(frozen=True)
+class ModalResult:
+    """The lowest natural frequencies and mode shapes at a pose.
+
+    ``frequencies_hz`` (n,) ascending; ``omega`` (n,) rad/s; ``shapes`` (n_dof, n): every
+    dof of the assembly (its dof order, :mod:`pkm_ked.assembly.dofs`) per mode,
+    mass-normalized (``shapes.T @ M @ shapes = I``); ``platform`` (6, n): the platform rows
+    (dx dy dz rx ry rz of the reference point); ``nodes``: limb name -> LimbModeShapes;
+    ``pose`` the Pose; ``solver`` ``"dense"`` or ``"sparse"``."""
+
+    pose: object
+    frequencies_hz: np.ndarray
+    omega: np.ndarray
+    shapes: np.ndarray
+    platform: np.ndarray
+    nodes: dict
+    solver: str
+
+    @property
+    def n_modes(self) -> int:
+        return int(self.frequencies_hz.size)
+
+    def to_dict(self) -> dict:
+        return {"frequencies_hz": self.frequencies_hz.tolist(),
+                "pose": {k: float(v) for k, v in getattr(self.pose, "coords", {}).items()}}
+
+    def format_table(self) -> str:
+        lines = [f"{'mode':>4}  {'f / Hz':>12}  {'omega / (rad/s)':>16}  dominant platform motion"]
+        names = ("dx", "dy", "dz", "rx", "ry", "rz")
+        for i, (f, w) in enumerate(zip(self.frequencies_hz, self.omega)):
+            p = self.platform[:, i].copy()
+            p[3:] *= 0.25  # rotations weighted by a quarter metre against translations
+            k = int(np.argmax(np.abs(p)))
+            lines.append(f"{i + 1:>4}  {f:12.5f}  {w:16.5f}  {names[k]}")
+        return "\n".join(lines)
+
+
+def reduced_matrices(asm):
+    """(elimination, K_r, M_r): the assembly's stiffness and mass on the null space of its
+    rigid constraints, both sparse CSC and symmetrized."""
+    elim = eliminate(asm.C, n_protected=6, labels=asm.constraints)
+    Z = elim.Z
+    K_r = sp.csc_matrix(Z.T @ asm.K @ Z)
+    M_r = sp.csc_matrix(Z.T @ asm.M @ Z)
+    return elim, sp.csc_matrix((K_r + K_r.T) * 0.5), sp.csc_matrix((M_r + M_r.T) * 0.5)
+
+
+def _dense(K: np.ndarray, M: np.ndarray, n: int):
+    try:
+        w2, Y = sla.eigh(K, M, subset_by_index=[0, n - 1])
+        return w2, Y
+    except (np.linalg.LinAlgError, ValueError):
+        pass
+    # M singular (massless dof): M y = mu K y, largest mu = 1/omega^2
+    try:
+        mu, Y = sla.eigh(M, K, subset_by_index=[K.shape[0] - n, K.shape[0] - 1])
+    except (np.linalg.LinAlgError, ValueError):
+        raise SolverError("the modal problem has no positive definite stiffness: the robot is "
+                          "a mechanism at this pose") from None
+    mu, Y = mu[::-1], Y[:, ::-1]
+    if np.any(mu <= 0.0):
+        raise SolverError(f"fewer than {n} finite natural frequencies: the model has only "
+                          f"{int(np.sum(mu > 0))} dof with mass")
+    m = np.einsum("ij,ij->j", Y, M @ Y)
+    return 1.0 / mu, Y / np.sqrt(m)
+
+
+def _limb_shapes(asm, Phi: np.ndarray) -> dict:
+    out = {}
+    for limb in asm.limbs:
+        labels, pos, disp = [], [], []
+        for b in limb.bodies:
+            x = Phi[b.dofs].reshape(b.n_nodes, b.node_dofs, -1)
+            labels += [f"{b.key}[{i}]" for i in range(b.n_nodes)]
+            pos.append(b.nodes)
+            disp.append(x[:, :6, :])
+        d = np.concatenate(disp, axis=0)  # (n_nodes, 6, n)
+        out[limb.name] = LimbModeShapes(limb=limb.name, labels=tuple(labels), positions=np.vstack(pos),
+                                        shapes=np.ascontiguousarray(np.moveaxis(d, -1, 0)))
+    return out
+
+
+def modes_of(asm, n: int = 6, *, solver: str = "auto") -> ModalResult:
+    """The ``n`` lowest modes of an assembled robot (:func:`pkm_ked.assembly.assemble`).
+    ``solver``: ``"auto"`` (dense up to :data:`DENSE_MAX` reduced dof), ``"dense"`` or
+    ``"sparse"``."""
+    if int(n) != n or n < 1:
+        raise SolverError(f"the number of modes must be a positive integer; got {n!r}")
+    n = int(n)
+    elim, K_r, M_r = reduced_matrices(asm)
+    n_r = K_r.shape[0]
+    if n > n_r:
+        raise SolverError(f"{n} modes asked for, but the model has only {n_r} dof after the "
+                          "rigid constraints")
+    if solver not in ("auto", "dense", "sparse"):
+        raise SolverError(f"unknown modal solver {solver!r}; expected auto, dense or sparse")
+    use_dense = solver == "dense" or (solver == "auto" and (n_r <= DENSE_MAX or n >= n_r - 1))
+    if use_dense:
+        w2, Y = _dense(K_r.toarray(), M_r.toarray(), n)
+        kind = "dense"
+    else:
+        try:
+            w2, Y = eigsh(K_r, k=n, M=M_r, sigma=0.0, which="LM")
+        except RuntimeError:
+            raise SolverError("the sparse modal solve failed (a singular stiffness: the robot "
+                              "is a mechanism at this pose)") from None
+        order = np.argsort(w2)
+        w2, Y = w2[order], Y[:, order]
+        m = np.einsum("ij,ij->j", Y, M_r @ Y)
+        Y = Y / np.sqrt(m)
+        kind = "sparse"
+    if not np.all(np.isfinite(w2)) or np.any(w2 <= 0.0):
+        raise SolverError("a natural frequency is zero or not real: the robot is a mechanism at "
+                          "this pose (a zero-energy mode)")
+    # sign convention: the largest platform (else overall) component of each mode positive
+    Phi = np.asarray(elim.Z @ Y)
+    for i in range(n):
+        col = Phi[:6, i] if np.any(Phi[:6, i]) else Phi[:, i]
+        if col[int(np.argmax(np.abs(col)))] < 0:
+            Phi[:, i] = -Phi[:, i]
+    omega = np.sqrt(w2)
+    return ModalResult(pose=asm.pose, frequencies_hz=omega / (2.0 * np.pi), omega=omega,
+                       shapes=Phi, platform=Phi[:6].copy(), nodes=_limb_shapes(asm, Phi),
+                       solver=kind)
+
+
+def modes(robot, pose, n: int = 6, *, solver: str = "auto") -> ModalResult:
+    """The ``n`` lowest natural frequencies (Hz) and mass-normalized mode shapes of
+    ``robot`` at ``pose`` (a solved :class:`pkm_ked.pose.Pose`). Raises SolverError for a
+    mechanism."""
+    return modes_of(assemble(robot, pose), n, solver=solver)
