@@ -187,7 +187,7 @@ def _parts(robot: Robot, pose: Pose, field: NodalField | None, segments: int) ->
 
 # --- drawing -------------------------------------------------------------------------------
 
-def auto_scale(field: NodalField, pose: Pose, fraction: float = 0.06) -> float:
+def auto_scale(field: NodalField, pose: Pose, fraction: float = 0.08) -> float:
     """A round magnification (1, 2 or 5 times a power of ten) that draws the largest
     displacement at about ``fraction`` of the machine's size (the joint centres' extent)."""
     d = field.max_translation
@@ -281,7 +281,7 @@ def render(robot: Robot, pose: Pose, path, *, field=None, scale: float | None = 
         base_rgba = COLORS.get(p.kind, COLORS["rigid"])
         if deformed:
             tri0 = p.vertices[p.faces]
-            faint = np.array([0.55, 0.55, 0.6, 0.10])
+            faint = np.array([0.45, 0.45, 0.5, 0.16])
             tris.append(tri0)
             colors.append(np.tile(faint, (len(tri0), 1)))
         V = p.vertices + (scale * p.u if (deformed and p.u is not None) else 0.0)

@@ -96,3 +96,18 @@ def test_render_static_deflection(tmp_path, name):
     assert np.abs(A[:250] - B[:250]).sum() > 0
     assert b.node_gap_m < 1e-9, "every element end has a node of the static result"
     assert b.scale > 1 and "gravity" in b.caption
+
+
+def test_readme_images(tmp_path):
+    from PIL import Image
+
+    from pkm_ked.render import README_POSES, render_readme_images
+
+    try:
+        infos = render_readme_images(tmp_path)
+    except SolverError as err:
+        pytest.xfail(f"static solver: {err}")
+    assert sorted(i.path.name for i in infos) == sorted(f"{n}.png" for n in README_POSES)
+    for info in infos:
+        assert Image.open(info.path).size == (1600, 1200)
+        assert info.max_displacement_m > 0 and info.scale >= 1

@@ -102,7 +102,7 @@ def register(app: typer.Typer) -> None:
         load: str = typer.Option("none", "--load", help="gravity: draw the static deflection under gravity; none"),
         mode: Optional[int] = typer.Option(None, "--mode", min=1, help="draw mode shape N (1 = lowest)"),
         scale: Optional[float] = typer.Option(None, "--scale", min=0.0, help="displacement magnification "
-                                              "(default: the largest drawn at about 6 % of the machine)"),
+                                              "(default: the largest drawn at about 8 % of the machine)"),
         size: str = typer.Option("1600x1200", "--size", help="image size WIDTHxHEIGHT, pixels"),
         elev: float = typer.Option(22.0, "--elev", help="view elevation, degrees"),
         azim: float = typer.Option(-55.0, "--azim", help="view azimuth, degrees"),
