@@ -414,3 +414,22 @@ def test_body_equilibrium_audits_given_reactions():
     assert out["platform"].force[2] == pytest.approx(100.0)
     assert out["limb1.body"].force[2] == pytest.approx(-100.0)
     assert out["limb2.body"].norm < 1e-6
+
+
+def test_fine_mesh_is_not_a_mechanism():
+    # the mechanism test is kinematic (rigid body motions leaving every joint unstretched),
+    # so a fine mesh (small LDL^T pivots, ~1/n^3) is not mistaken for one
+    robot = _massless(n_elements=400)
+    pose = pose_3prs(robot, 0.5, 0.3, 0.9)
+    a = assemble(robot, pose)
+    s = reduce(a)
+    assert s.pivot_ratio < 1e-8          # small pivots, yet no zero-energy mode
+    w = np.array([300.0, 200.0, -1000.0, 10.0, 20.0, 5.0])
+    res = solve_load(a, load_vector(a, gravity=False, wrench=w), s)
+    ref = solve_static(_massless(n_elements=1), pose_3prs(_massless(n_elements=1), 0.5, 0.3, 0.9),
+                       gravity=False, wrench=w)
+    # round-off grows with the condition number (~n^4 for n elements per link): 1e-6 here
+    np.testing.assert_allclose(res.platform_displacement, ref.platform_displacement, rtol=0,
+                               atol=1e-6 * np.abs(ref.platform_displacement).max())
+    # the equilibrium residual carries the same round-off (measured 1e-7 of the load here)
+    assert res.max_body_residual <= 1e-6 * res.load_scale

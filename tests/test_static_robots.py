@@ -153,3 +153,28 @@ def test_against_opensees(case, request):
     for key, r in ref.reactions.items():
         np.testing.assert_allclose(res.reactions[key].force, r.force, atol=tol * scale, err_msg=key)
         np.testing.assert_allclose(res.reactions[key].moment, r.moment, atol=tol * scale, err_msg=key)
+
+
+def test_polishing_leg_spin_is_a_named_mechanism(polishing):
+    # free the base U joint's rotation about the leg axis (rz of its spring frame) in leg 1:
+    # the leg (cylinder and piston) spins freely about its axis
+    import dataclasses
+
+    from pkm_ked.errors import SolverError
+    from pkm_ked.model import SpringSet
+
+    limbs = list(polishing.limbs)
+    leg = limbs[0]
+    jU = leg.joints[0]
+    st = list(jU.springs.status)
+    st[5] = "free"
+    k = np.array(jU.springs.stiffness)
+    k[5] = 0.0
+    jU = dataclasses.replace(jU, springs=SpringSet(status=tuple(st), stiffness=k))
+    limbs[0] = dataclasses.replace(leg, joints=(jU,) + leg.joints[1:])
+    robot = dataclasses.replace(polishing, limbs=tuple(limbs))
+    with pytest.raises(SolverError) as err:
+        solve_static(robot, robot.pose())
+    assert err.value.limbs == (leg.name,)
+    assert "spins freely about its own axis" in str(err.value)
+    assert f"{leg.name}.U rz" in str(err.value)

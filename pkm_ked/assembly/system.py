@@ -1,13 +1,19 @@
 """The constrained system on its null space, factorized once, with the mechanism check.
 
 K_r = Z^T K Z is symmetric positive semi-definite; it is singular exactly when the robot
-has a zero-energy mode (a mechanism). It is factorized by sparse LU
-(:func:`scipy.sparse.linalg.splu`) in symmetric mode without pivoting, which for a positive
-definite matrix is an LDL^T factorization: pivot d_i over the matrix's diagonal entry
-K_ii (scale-free: the ratio is invariant under a change of units of any dof) falls to
-round-off for a zero-energy mode. A ratio below ``tolerances.zero_eigenvalue_rel`` is a
-mechanism: :func:`diagnose_mechanism` then finds the zero-energy modes (densely, when the
-model is small) and names the limb and the body that carry them, with a hint.
+has a zero-energy mode (a mechanism). Because beams, rigid links and the platform have no
+zero-energy deformation other than rigid motion, a zero-energy mode is a rigid motion of
+every body that leaves every spring and every rigid joint direction unstretched: the null
+space of the small *kinematic* matrix J = G_joints R_bodies (joint relative displacements of
+the bodies' rigid motions, rotations scaled by the model's size so that J is dimensionless).
+That test (:func:`mechanism_modes`) does not depend on stiffness values or on the mesh, so
+it separates a mechanism from a stiff or finely meshed structure; its singular values are
+compared with ``tolerances.singular_rcond``. The modes found name the limb and the body that
+carry them, with a hint (:func:`diagnose_mechanism`).
+
+K_r is then factorized by sparse LU (:func:`scipy.sparse.linalg.splu`) in symmetric mode
+without pivoting (an LDL^T factorization for a positive definite matrix); ``pivot_ratio``,
+the smallest pivot over its diagonal entry, is kept as a conditioning indicator.
 """
 
 from __future__ import annotations
@@ -23,8 +29,10 @@ from ..errors import SolverError
 from ..model import DIRECTIONS
 from ..tolerances import tolerances as _tol
 from .constraints import Elimination, eliminate
+from .dofs import rigid_map
 
-__all__ = ["ReducedSystem", "reduce", "diagnose_mechanism", "DENSE_DIAGNOSIS_MAX"]
+__all__ = ["ReducedSystem", "reduce", "mechanism_modes", "rigid_motion_basis", "diagnose_mechanism",
+           "DENSE_DIAGNOSIS_MAX"]
 
 #: up to this many reduced dof the zero-energy modes are computed densely
 DENSE_DIAGNOSIS_MAX = 4000
@@ -70,26 +78,67 @@ class ReducedSystem:
 def reduce(asm, *, tol: float | None = None) -> ReducedSystem:
     """Eliminate the rigid constraints of ``asm`` and factorize; raise SolverError for a
     mechanism (naming the limb and body) or for dependent rigid constraints."""
-    tol = _tol.zero_eigenvalue_rel if tol is None else tol
+    tol = _tol.singular_rcond if tol is None else tol
     elim = eliminate(asm.C, n_protected=6, labels=asm.constraints)
+    modes = mechanism_modes(asm, tol)
+    if modes.shape[1]:
+        raise diagnose_mechanism(asm, [m for m in modes.T])
     Z = elim.Z
     K_r = sp.csc_matrix(Z.T @ asm.K @ Z)
     K_r = sp.csc_matrix((K_r + K_r.T) * 0.5)
     diag = K_r.diagonal()
-    if np.any(diag <= 0.0):
-        raise diagnose_mechanism(asm, elim, K_r, tol)
     try:
+        if np.any(diag <= 0.0):
+            raise RuntimeError("zero diagonal")
         lu = splu(K_r, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
                   options={"SymmetricMode": True})
     except RuntimeError:
-        raise diagnose_mechanism(asm, elim, K_r, tol) from None
+        raise diagnose_mechanism(asm, _dense_modes(asm, elim, K_r)) from None
     order = np.argsort(lu.perm_c)
-    d = lu.U.diagonal()
-    ratio = d / diag[order]
+    ratio = lu.U.diagonal() / diag[order]
     worst = float(np.min(ratio)) if ratio.size else 1.0
-    if not np.isfinite(worst) or worst < tol:
-        raise diagnose_mechanism(asm, elim, K_r, tol, suspect=int(order[int(np.argmin(ratio))]))
+    if not np.isfinite(worst) or worst <= 0.0:
+        raise diagnose_mechanism(asm, _dense_modes(asm, elim, K_r))
     return ReducedSystem(asm=asm, elim=elim, K_r=K_r, lu=lu, pivot_ratio=worst)
+
+
+def rigid_motion_basis(asm) -> tuple[np.ndarray, float]:
+    """R (n, 6 n_bodies): column 6 b + k is body b's rigid motion (translation k < 3 of 1 m,
+    or rotation k - 3 of 1/L rad about its origin, L = :func:`_char_length`) as a dof field
+    (curvatures zero). Returns (R, L)."""
+    L = _char_length(asm)
+    R = np.zeros((asm.n_dofs, 6 * len(asm.bodies)))
+    for ib, b in enumerate(asm.bodies):
+        for i, x in enumerate(b.nodes):
+            A = rigid_map(x, b.origin)
+            A[:, 3:] /= L
+            R[b.node_dof(i), 6 * ib:6 * ib + 6] = A
+    return R, L
+
+
+def mechanism_modes(asm, tol: float | None = None) -> np.ndarray:
+    """Zero-energy modes (n, k) of the assembly (k = 0: none), from the kinematic matrix of
+    the module docstring: rigid body motions with every spring and rigid direction of every
+    joint unstretched, to a relative singular value ``tol`` (``tolerances.singular_rcond``)."""
+    tol = _tol.singular_rcond if tol is None else tol
+    R, L = rigid_motion_basis(asm)
+    rows = []
+    for j in asm.joints:
+        used = j.rigid_mask | (j.spring_mask & (j.stiffness > 0))
+        G = j.G * np.where(np.arange(6) >= 3, L, 1.0)[:, None]
+        rows.append(G[used] @ R[j.cols])
+    J = np.vstack(rows) if rows else np.zeros((0, R.shape[1]))
+    if J.shape[0] == 0:
+        return R
+    _, sv, Vt = np.linalg.svd(J, full_matrices=True)
+    smax = sv[0] if sv.size and sv[0] > 0 else 1.0
+    rank = int(np.sum(sv > tol * smax))
+    null = Vt[rank:].T
+    if null.shape[1] > 1:
+        # localize the basis: unit value at one pivot coordinate per mode, zero at the others'
+        _, _, piv = sla.qr(null.T, pivoting=True, mode="economic")
+        null = null @ np.linalg.inv(null[piv[:null.shape[1]]])
+    return R @ null
 
 
 # --------------------------------------------------------------------------------- diagnosis
@@ -130,8 +179,9 @@ def _closest_direction(jc, axis, rotational: bool) -> str:
     return DIRECTIONS[3 * rotational + k]
 
 
-def _hint(asm, body, u, L) -> tuple[str, str]:
-    """(description, hint) of a body's motion in a zero-energy mode."""
+def _hint(asm, body, u, L, moving=()) -> tuple[str, str]:
+    """(description, hint) of a body's motion in a zero-energy mode; ``moving``: the keys of
+    every body the mode moves (their joints are listed in the hint)."""
     t, r = _body_motion(body, u)
     joints = _joints_of(asm, body.key)
     jnames = ", ".join(j.key for j in joints)
@@ -153,62 +203,70 @@ def _hint(asm, body, u, L) -> tuple[str, str]:
                             f"or a rigid direction about the axis ({dirs}; e.g. the U joint's "
                             "locked rotation of a leg, or the revolute joint's torsion spring)")
     what = []
-    if nt > 0:
+    if nt > 1e-3 * nr * L:
         what.append(f"translates along {np.round(t / nt, 3).tolist()}")
-    if nr > 0:
+    if nr * L > 1e-3 * nt:
         what.append(f"rotates about {np.round(r / nr, 3).tolist()}")
-    free = "; ".join(f"{j.key} free: {' '.join(j.directions(j.free_mask)) or '-'}" for j in joints)
+    seen: dict[str, object] = {}
+    for k in (body.key, *moving):
+        for j in _joints_of(asm, k):
+            seen.setdefault(j.key, j)
+    around = list(seen.values())
+    free = "; ".join(f"{j.key} free: {' '.join(j.directions(j.free_mask))}"
+                     for j in around if j.free_mask.any())
     return (" and ".join(what) or "moves",
-            "a freedom of its joints is restrained by no spring, rigid direction or elastic "
-            f"link ({free}): give one of them a spring or make it rigid")
+            "a freedom of the joints of the moving bodies is restrained by no spring, rigid "
+            f"direction or elastic link ({free or 'none is free'}): give one of them a "
+            "spring or make it rigid")
 
 
-def diagnose_mechanism(asm, elim: Elimination, K_r, tol: float, suspect: int | None = None
-                       ) -> SolverError:
-    """A SolverError that names the limb and body carrying the zero-energy mode(s)."""
-    Z = elim.Z
+def _dense_modes(asm, elim: Elimination, K_r, tol: float = 1e-12) -> list[np.ndarray]:
+    """Zero-energy modes of K_r computed densely (Jacobi-scaled eigenvalues), as dof fields;
+    the softest one when none is below ``tol`` (small models only)."""
     n_r = K_r.shape[0]
+    if n_r > DENSE_DIAGNOSIS_MAX:
+        return []
+    Kd = K_r.toarray()
+    dg = np.diag(Kd).copy()
+    s = 1.0 / np.sqrt(np.where(dg > 0.0, dg, 1.0))
+    w, V = sla.eigh(s[:, None] * Kd * s[None, :])
+    big = max(float(w[-1]), 1.0)
+    idx = np.flatnonzero(w < tol * big)
+    if idx.size == 0:
+        idx = np.array([0])
+    return [np.asarray(elim.Z @ (s * V[:, i])).ravel() for i in idx[:6]]
+
+
+def diagnose_mechanism(asm, modes) -> SolverError:
+    """A SolverError that names the limb and body carrying each zero-energy mode (dof fields
+    (n,)), with a hint; ``err.limbs`` lists the limbs."""
     L = _char_length(asm)
-    modes = []
-    if n_r <= DENSE_DIAGNOSIS_MAX:
-        Kd = K_r.toarray()
-        dg = np.diag(Kd).copy()
-        zero = dg <= 0.0
-        s = np.where(zero, 1.0, 1.0 / np.sqrt(np.where(zero, 1.0, dg)))
-        S = s[:, None] * Kd * s[None, :]
-        w, V = sla.eigh(S)
-        big = max(float(w[-1]), 1.0)
-        idx = np.flatnonzero(w < max(tol, 1e3 * np.finfo(float).eps) * big)
-        for i in idx[:6]:
-            modes.append(np.asarray(Z @ (s * V[:, i])).ravel())
-    elif suspect is not None:
-        y = np.zeros(n_r)
-        y[suspect] = 1.0
-        modes.append(np.asarray(Z @ y).ravel())
     if not modes:
         return SolverError("the stiffness matrix is singular (a mechanism), but its zero-energy "
                            "mode could not be isolated; check the joints' free directions")
     lines = []
-    named = []
-    for u in modes:
+    named: list[str] = []
+    for u in modes[:6]:
         shares = _body_shares(asm, u, L)
-        key = max(shares, key=shares.get)
+        moving = {k: v for k, v in shares.items() if v > 0.05}
+        limbs = list(dict.fromkeys(asm.body(k).limb for k in moving if asm.body(k).limb))
+        others = {k: v for k, v in moving.items() if k != "platform"}
+        key = max(others, key=others.get) if others else "platform"
         body = asm.body(key)
-        if body.kind == "platform":
-            # name the limb body that moves most with the platform
-            others = {k: v for k, v in shares.items() if k != "platform"}
-            if others and max(others.values()) > 0.05:
-                key = max(others, key=others.get)
-                body = asm.body(key)
-        desc, hint = _hint(asm, body, u, L)
         carried = ", ".join(f"{k} {100 * v:.0f}%" for k, v in
-                            sorted(shares.items(), key=lambda kv: -kv[1]) if v > 0.05)
-        where = f"limb {body.limb!r}, body {body.key!r}" if body.limb else "the platform"
+                            sorted(moving.items(), key=lambda kv: -kv[1]))
+        if "platform" in moving and moving["platform"] >= max(moving.values()) - 1e-12:
+            desc, hint = _hint(asm, asm.platform, u, L, moving)
+            where = "the platform" + (" with limb" + ("s " if len(limbs) > 1 else " ")
+                                      + ", ".join(repr(x) for x in limbs) if limbs else "")
+        else:
+            desc, hint = _hint(asm, body, u, L, moving)
+            where = f"limb {body.limb!r}, body {body.key!r}"
         lines.append(f"{where} {desc} (mode carried by: {carried})\n    hint:     {hint}")
-        named.append(body.limb)
+        named.extend(limbs)
     n = len(modes)
     head = (f"the robot is a mechanism at this pose: {n} zero-energy mode{'s' if n > 1 else ''} "
             "of the stiffness (a load along it finds no resistance)")
     err = SolverError(head + "\n  " + "\n  ".join(lines))
-    err.limbs = tuple(dict.fromkeys(x for x in named if x))
+    err.limbs = tuple(dict.fromkeys(named))
     return err

@@ -22,8 +22,10 @@ from ..results import RESIDUAL_LENGTH_M, BodyResidual, LimbNodes, Reaction, Stat
 
 __all__ = ["solve_static", "solve_load", "load_vector", "reactions_from", "body_equilibrium"]
 
-#: a solution whose platform residual exceeds this fraction of the load scale is rejected
-REJECT_REL = 1e-6
+#: a solution whose worst body residual exceeds this fraction of the load scale is rejected
+#: (an ill-conditioned system). Round-off alone gives ~1e-13 for ordinary meshes; it grows
+#: like the condition number, ~n^4 for n elements per link (1e-7 measured at n = 400).
+REJECT_REL = 1e-4
 
 
 def load_vector(asm: Assembly, *, gravity=True, wrench=None, point=None) -> np.ndarray:
