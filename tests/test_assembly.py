@@ -195,4 +195,4 @@ def test_limb_substructure_embeds_in_global(asm):
         g = limb.ext_to_global
         P = sp.csr_matrix((np.ones(g.size), (g, np.arange(g.size))), shape=(asm.n_dofs, g.size))
         K = K + P @ limb.K @ P.T
-    assert abs(K - asm.K).max() == 0.0
+    assert abs(K - asm.K).max() <= 1e-14 * abs(asm.K).max()

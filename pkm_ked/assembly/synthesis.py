@@ -53,6 +53,14 @@ class _Triplets:
         self.cols.append(c.ravel())
         self.vals.append(block.ravel())
 
+    def add_batch(self, idx, blocks):
+        """Blocks (b, k, k) at index sets idx (b, k)."""
+        idx = np.asarray(idx)
+        k = idx.shape[1]
+        self.rows.append(np.repeat(idx, k, axis=1).ravel())
+        self.cols.append(np.tile(idx, (1, k)).ravel())
+        self.vals.append(np.asarray(blocks, dtype=float).ravel())
+
     def matrix(self, shape, index_map=None) -> sp.csr_matrix:
         if not self.rows:
             return sp.csr_matrix(shape)
@@ -243,16 +251,13 @@ def assemble_limb(robot, limb, limb_state, platform: Body, first_dof: int, *,
             sw = bool(getattr(link, "self_weight", True))
             K_e, M_e = beam_link_matrices(link, ls)
             nd = b.node_dofs
-            for e in range(link.n_elements):
-                idx = b.first_dof + e * nd + np.arange(2 * nd)
-                Kt.add(idx, idx, K_e[e])
-                Mt.add(idx, idx, M_e[e])
+            idx = b.first_dof + nd * np.arange(link.n_elements)[:, None] + np.arange(2 * nd)[None, :]
+            Kt.add_batch(idx, K_e)
+            Mt.add_batch(idx, M_e)
             if sw and link.material.rho > 0.0:
+                ext = to_ext(idx).ravel()
                 for c in range(3):
-                    F_e = beam_link_weight(link, ls, _EYE3[c])
-                    for e in range(link.n_elements):
-                        idx = to_ext(b.first_dof + e * nd + np.arange(2 * nd))
-                        Fg[idx, c] += F_e[e]
+                    np.add.at(Fg[:, c], ext, beam_link_weight(link, ls, _EYE3[c]).ravel())
         else:
             R = np.asarray(ls.R_base_link, float)
             node = b.nodes[0]
@@ -345,9 +350,8 @@ def assemble(robot, pose, *, curvature_bc: bool = True) -> Assembly:
         limbs.append(sub)
         dof += sub.n_dofs
     n = dof
-    K = sp.csr_matrix((n, n))
-    M = sp.csr_matrix((M_p.ravel(), (np.repeat(np.arange(6), 6), np.tile(np.arange(6), 6))),
-                      shape=(n, n))
+    Kt, Mt = _Triplets(), _Triplets()
+    Mt.add(np.arange(6), np.arange(6), M_p)
     Fg = np.zeros((n, 3))
     Fg[:6] = Fg_p
     C_blocks = []
@@ -356,19 +360,22 @@ def assemble(robot, pose, *, curvature_bc: bool = True) -> Assembly:
     row0 = 0
     for sub in limbs:
         g = sub.ext_to_global
-        P = sp.csr_matrix((np.ones(g.size), (g, np.arange(g.size))), shape=(n, g.size))
-        K = K + P @ sub.K @ P.T
-        M = M + P @ sub.M @ P.T
+        for acc, mat in ((Kt, sub.K), (Mt, sub.M)):
+            coo = mat.tocoo()
+            acc.rows.append(g[coo.row])
+            acc.cols.append(g[coo.col])
+            acc.vals.append(coo.data)
         Fg[g] += sub.F_gravity_unit
-        C_blocks.append(sub.C @ P.T)
+        coo = sub.C.tocoo()
+        C_blocks.append(sp.csr_matrix((coo.data, (coo.row, g[coo.col])), shape=(sub.C.shape[0], n)))
         labels.extend(sub.labels)
         for jc in sub.joints:
             rows = np.where(jc.constraint_rows >= 0, jc.constraint_rows + row0, -1)
             joints.append(JointCoupling(**{**jc.__dict__, "constraint_rows": rows}))
         row0 += sub.C.shape[0]
+    K = Kt.matrix((n, n))
+    M = Mt.matrix((n, n))
     C = sp.vstack(C_blocks, format="csr") if C_blocks else sp.csr_matrix((0, n))
-    K = sp.csr_matrix(K)
-    M = sp.csr_matrix(M)
     if not (np.all(np.isfinite(K.data)) and np.all(np.isfinite(M.data)) and np.all(np.isfinite(Fg))):
         raise SolverError("the assembled stiffness, mass or weight is not finite; check the "
                           "robot's springs, sections and materials")
