@@ -181,16 +181,14 @@ def test_links_and_element_frames(robot, coords):
 
 def test_joint_states_frames_and_q(robot):
     pose = solve_pose(robot, dict(psi=1.1, theta=0.5, p_z=0.8))
-    for i, lim in enumerate(pose.limbs):
+    for lim, limb in zip(pose.limbs, robot.limbs):
         P, Rj, S = lim.joints
-        b = 2 * math.pi * i / 3
         np.testing.assert_allclose(P.R_base_parent, P.R_base_child, atol=1e-15)
         np.testing.assert_allclose(Rj.R_base_spring, Rj.R_base_child, atol=0)  # spring_frame child
         np.testing.assert_allclose(S.R_base_spring, S.R_base_parent, atol=0)  # spring_frame parent
         np.testing.assert_allclose(S.R_base_parent, Rj.R_base_child, atol=1e-15)  # rigid body link
-        # closing S: child = platform attachment frame (platform rotated by beta_i about w)
-        Rz = np.array([[math.cos(b), -math.sin(b), 0], [math.sin(b), math.cos(b), 0], [0, 0, 1]])
-        np.testing.assert_allclose(S.R_base_child, pose.R_base_platform @ Rz, atol=1e-14)
+        # closing S: child = platform attachment frame (platform frame times platform_origin)
+        np.testing.assert_allclose(S.R_base_child, pose.R_base_platform @ limb.platform_origin.R, atol=1e-14)
         np.testing.assert_allclose(exp_so3(S.q), S.R_base_parent.T @ S.R_base_child, atol=1e-12)
         assert S.q.shape == (3,) and P.q.shape == (1,) and Rj.q.shape == (1,)
 
