@@ -80,9 +80,10 @@ def beam_link_matrices(link, link_state) -> tuple[np.ndarray, np.ndarray]:
 
 
 def beam_link_weight(link, link_state, gravity) -> np.ndarray:
-    """Consistent weight loads (n_el, nd) of an elastic link's elements under ``gravity``
-    (3,) m/s^2, base frame: the uniform line load q = rho A g of each element."""
+    """Consistent weight loads (..., n_el, nd) of an elastic link's elements under ``gravity``
+    (..., 3) m/s^2, base frame: the uniform line load q = rho A g of each element."""
     R, Le = _beam_geometry(link, link_state)
-    g_local = R.T @ np.asarray(gravity, float)
-    q = (link.material.rho * _props(link, "A"))[:, None] * g_local[None, :]
+    g = np.asarray(gravity, float)
+    g_local = g @ R                     # (..., 3): R^T g for each gravity vector
+    q = (link.material.rho * _props(link, "A"))[:, None] * g_local[..., None, :]
     return elements.rotate_vector(elements.distributed_load(link.element, Le, q), R)

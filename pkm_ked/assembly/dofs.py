@@ -12,6 +12,9 @@ The ground has no dof. A body's displacement field is evaluated at a point ``p``
 :func:`point_map`: a node at ``p`` contributes the identity on its six displacement dof; a
 rigid body (platform, rigid link), or an elastic link at a point that is not one of its
 nodes (the nearest node then carries a rigid arm), gives u(p) = u_n + theta_n x (p - p_n).
+The rigid arm occurs at a prismatic joint whose stroke is the gap between the cylinder's
+end and the piston's start (the kinematics ends the links at the P joint's frame origins):
+the overlap of cylinder and piston is taken as rigid.
 """
 
 from __future__ import annotations

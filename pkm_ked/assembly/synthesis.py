@@ -256,8 +256,9 @@ def assemble_limb(robot, limb, limb_state, platform: Body, first_dof: int, *,
             Mt.add_batch(idx, M_e)
             if sw and link.material.rho > 0.0:
                 ext = to_ext(idx).ravel()
+                W = beam_link_weight(link, ls, _EYE3)          # (3, n_el, 2 nd)
                 for c in range(3):
-                    np.add.at(Fg[:, c], ext, beam_link_weight(link, ls, _EYE3[c]).ravel())
+                    np.add.at(Fg[:, c], ext, W[c].ravel())
         else:
             R = np.asarray(ls.R_base_link, float)
             node = b.nodes[0]
