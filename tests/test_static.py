@@ -433,3 +433,17 @@ def test_fine_mesh_is_not_a_mechanism():
                                atol=1e-6 * np.abs(ref.platform_displacement).max())
     # the equilibrium residual carries the same round-off (measured 1e-7 of the load here)
     assert res.max_body_residual <= 1e-6 * res.load_scale
+
+
+def test_mechanism_s_s_link_spins():
+    # all three rotations of the R joint free: the body hangs between two spherical joints
+    # and spins about its axis in every limb (three modes, one per limb); and the platform on
+    # three S-S links of fixed length keeps 6 - 3 = 3 freedoms: six modes in all
+    free = {d: ("free", 0.0) for d in ("rx", "ry", "rz")}
+    robot = robot_3prs(n_elements=2, R_override=free)
+    with pytest.raises(SolverError) as err:
+        solve_static(robot, pose_3prs(robot, 0.2, 0.3, 0.9))
+    msg = str(err.value)
+    assert "6 zero-energy modes" in msg
+    assert msg.count("spins freely about its own axis") == 3
+    assert set(err.value.limbs) == {"limb1", "limb2", "limb3"}
