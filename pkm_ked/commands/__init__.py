@@ -12,7 +12,7 @@ import typer
 
 from ..errors import PkmKedError
 
-__all__ = ["friendly", "parse_assignments"]
+__all__ = ["friendly", "parse_assignments", "pose_coords"]
 
 
 def friendly(func):
@@ -33,32 +33,54 @@ def friendly(func):
 
 
 def parse_assignments(text: str, *, what: str = "pose") -> dict[str, float]:
-    """Parse ``"psi=0,theta=10deg,p_z=875mm"`` into SI floats (units via pkm_ked.units)."""
+    """Parse ``"psi=0,theta=10deg,p_z=875mm"`` into SI floats (bare numbers are SI).
+
+    Units are converted but not checked against a dimension; use :func:`pose_coords` where
+    the robot is known, which checks each coordinate's kind (length or angle)."""
+    return {name: _to_si(value, None, what=f"--{what} {name}") for name, value in _items(text, what)}
+
+
+def pose_coords(robot, text: str) -> dict[str, float]:
+    """``"psi=0,theta=10deg,p_z=875mm"`` -> SI floats, each checked against its coordinate's
+    kind (length or angle) in the robot's pose specification; bare numbers are SI."""
+    from ..errors import ModelError
+    from ..units import ANGLE, LENGTH
+
+    spec = robot.pose_spec
+    kinds = {c.name: c.kind for c in spec.independent}
+    for n in spec.position_names:
+        kinds.setdefault(n, "length")
+    for n in spec.angle_names:
+        kinds.setdefault(n, "angle")
+    out: dict[str, float] = {}
+    for name, value in _items(text, "pose"):
+        if name not in kinds:
+            raise ModelError(f"unknown pose coordinate {name!r}", path="--pose",
+                             expected="one of " + ", ".join(c.name for c in spec.independent),
+                             got=repr(name))
+        out[name] = _to_si(value, LENGTH if kinds[name] == "length" else ANGLE, what=f"--pose {name}")
+    return out
+
+
+def _items(text: str, what: str):
     from ..errors import ModelError
 
-    out: dict[str, float] = {}
-    if not text.strip():
-        return out
-    for item in text.split(","):
+    for item in (s for s in text.split(",") if s.strip()):
         if "=" not in item:
             raise ModelError(f"cannot read the {what} assignment {item!r}", path=f"--{what}",
                              expected="name=value[unit], comma separated (psi=0,theta=10deg,p_z=875mm)",
                              got=repr(item))
         name, value = (s.strip() for s in item.split("=", 1))
-        out[name] = _quantity(value, what=f"--{what} {name}")
-    return out
+        yield name, value
 
 
-def _quantity(value: str, *, what: str) -> float:
-    from ..errors import ModelError
+def _to_si(value: str, expected, *, what: str) -> float:
+    from ..units import parse_quantity, to_si
 
     try:
-        from ..units import parse_quantity
-    except ImportError:  # units module not there yet: plain numbers only
-        parse_quantity = None
-    if parse_quantity is not None:
-        return float(parse_quantity(value, context=what))
-    try:
-        return float(value)
+        return float(value)  # a bare number is SI
     except ValueError:
-        raise ModelError(f"not a number: {value!r}", path=what, expected="a number (SI)", got=repr(value))
+        pass
+    if expected is None:
+        return float(parse_quantity(value)[0])
+    return float(to_si(value, expected))

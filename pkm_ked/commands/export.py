@@ -7,38 +7,9 @@ from typing import Optional
 
 import typer
 
-from . import friendly
+from . import friendly, pose_coords
 
-__all__ = ["register", "pose_coords"]
-
-
-def pose_coords(robot, text: str) -> dict[str, float]:
-    """``"psi=0,theta=10deg,p_z=875mm"`` -> SI floats, each checked against its coordinate's
-    kind (length or angle) in the robot's pose specification; bare numbers are SI."""
-    from ..errors import ModelError
-    from ..units import ANGLE, LENGTH, to_si
-
-    spec = robot.pose_spec
-    kinds = {c.name: c.kind for c in spec.independent}
-    for n in spec.position_names:
-        kinds.setdefault(n, "length")
-    for n in spec.angle_names:
-        kinds.setdefault(n, "angle")
-    out: dict[str, float] = {}
-    for item in (s for s in text.split(",") if s.strip()):
-        if "=" not in item:
-            raise ModelError(f"cannot read the pose assignment {item!r}", path="--pose",
-                             expected="name=value[unit], comma separated (psi=0,theta=10deg,p_z=875mm)",
-                             got=repr(item))
-        name, value = (s.strip() for s in item.split("=", 1))
-        if name not in kinds:
-            raise ModelError(f"unknown pose coordinate {name!r}", path="--pose",
-                             expected="one of " + ", ".join(c.name for c in spec.independent), got=repr(name))
-        try:
-            out[name] = float(value)  # a bare number is SI
-        except ValueError:
-            out[name] = to_si(value, LENGTH if kinds[name] == "length" else ANGLE)
-    return out
+__all__ = ["register"]
 
 
 def _size(text: str) -> tuple[int, int]:
