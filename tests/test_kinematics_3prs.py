@@ -279,6 +279,11 @@ def test_far_pz_reachable_with_unbounded_guideways(robot):
     assert pose.joint("limb1.P").q[0] == pytest.approx(5.0 - math.sqrt(L**2 - 0.01), abs=1e-12)
 
 
+def test_non_finite_coordinate(robot):
+    with pytest.raises(KinematicsError, match="finite"):
+        solve_pose(robot, dict(theta=float("nan")))
+
+
 def test_unknown_and_dependent_names(robot):
     with pytest.raises(ModelError) as exc:
         solve_pose(robot, dict(pz=0.8))

@@ -10,6 +10,9 @@ singularity check; ``solve_poses`` sweeps a list of poses with warm starts.
 
 Frames: base frame unless named; a joint's centre is its child frame's origin (for a P joint
 the moving body's point — the carriage); the chain end is the closing joint's parent frame.
+A link runs from the centre of the joint before it to the joint after it; a link ending at a
+P joint ends at that joint's frame origin (its parent side), so the stroke is the gap inside
+the P joint and a cylinder and its rod keep their lengths.
 Pose coordinates p_x, p_y, p_z are the platform frame's origin (``PoseSpec``); the reference
 point is reported separately (``Pose.p_base_reference``).
 """
