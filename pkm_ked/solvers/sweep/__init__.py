@@ -1,0 +1,1 @@
+"""Workspace sweeps (placeholder until the driver lands)."""

@@ -1,0 +1,360 @@
+"""The batched quasi-static and modal solution of many poses (one chunk of a sweep).
+
+Per chunk of N poses (a leading batch axis everywhere):
+
+1. kinematics, vectorized (:mod:`.batch_kinematics`): platform frames, joint centres and
+   frames, limb frames; unreachable poses are flagged;
+2. every limb condensed in its own frame onto its platform interface
+   (:mod:`.batch_limbs`): a *pose-invariant* limb (its condensed data equal at three
+   reference poses — detected by :func:`make_plan`, once per sweep) reuses the condensation
+   made at the home pose, only rotated; any other limb is rebuilt with
+   :func:`pkm_ked.assembly.assemble_limb` and condensed at each pose;
+3. per pose, batched: the Cartesian stiffness K = sum_l P_l^T K_w,l P_l
+   (P_l = blockdiag(R_L, R_L)^T rigid_map(B_l, p_ref)), the platform displacement under the
+   weights K u = F_platform - sum_l P_l^T f0_l g_l (g_l the gravity in limb l's frame), every
+   joint reaction from the limbs' reaction maps (limb frame, then base and joint frames),
+   and the lowest natural frequencies of the Craig-Bampton model of the limbs (all
+   fixed-interface modes: the exact full model; fewer: the reduced model), from the
+   reciprocal eigenproblem so that the low frequencies keep full relative accuracy.
+
+Status per pose: 0 ``ok``, 1 ``unreachable`` (the loops do not close), 2 ``singular`` (the
+closure Jacobian's sigma_min/sigma_max below ``tolerances.singular_rcond``, or the Cartesian
+stiffness not positive definite); outputs of non-ok poses are NaN.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ...assembly import assemble, assemble_limb
+from ...assembly.dofs import Body
+from ...errors import KinematicsError, SolverError
+from ...model import DIRECTIONS
+from ...pose import JointState, LimbState, LinkState
+from ...tolerances import tolerances as _tol
+from .batch_kinematics import BatchPoses, hat_b, solve_batch
+from .batch_limbs import LimbCondensed, condense_limb, same_condensed
+
+__all__ = ["SweepPlan", "LimbPlan", "make_plan", "solve_chunk", "STATUS", "OUTPUTS",
+           "reference_poses"]
+
+STATUS = ("ok", "unreachable", "singular")
+OUTPUTS = ("displacement", "reactions", "stiffness", "frequencies")
+
+
+@dataclass
+class LimbPlan:
+    """How a limb is treated: ``invariant`` (condensed once, ``condensed`` at home) or
+    ``per_pose`` (rebuilt and condensed at every pose); ``n_modes``: fixed-interface modes
+    kept (None: all); ``reason``: why per-pose."""
+
+    name: str
+    index: int
+    invariant: bool
+    condensed: LimbCondensed | None
+    n_modes: int | None
+    reason: str = ""
+
+
+@dataclass
+class SweepPlan:
+    """What every chunk needs (picklable: it is sent to worker processes)."""
+
+    robot: object
+    limbs: list
+    outputs: tuple
+    n_modes: int
+    joint_keys: tuple
+    gravity: np.ndarray
+    modal: str
+    cb_modes: int | None
+    notes: list = field(default_factory=list)
+
+
+def reference_poses(robot, n: int = 3):
+    """Up to ``n`` deterministic reachable poses: home, then points at fixed fractions of
+    every independent coordinate's range (the invariance check's poses)."""
+    from ...kinematics import solve_pose
+
+    out = [solve_pose(robot)]
+    ps = robot.pose_spec.independent
+    for frac in (0.31, 0.67, 0.13, 0.87, 0.5):
+        if len(out) >= n:
+            break
+        coords = {c.name: c.lower + frac * (c.upper - c.lower) for c in ps}
+        try:
+            out.append(solve_pose(robot, coords))
+        except KinematicsError:
+            continue
+    return out
+
+
+def _condense_at(robot, pose, limb_index: int, modes: bool = True) -> LimbCondensed:
+    asm = assemble(robot, pose)
+    sub = asm.limbs[limb_index]
+    ls = pose.limb(sub.name)
+    return condense_limb(sub, asm.p_ref, ls.R_base_limb, sub.joints[-1].p, modes=modes)
+
+
+def make_plan(robot, outputs=OUTPUTS, n_modes: int = 6, *, modal: str = "full",
+              cb_modes: int | None = None, invariance: str = "auto") -> SweepPlan:
+    """Decide per limb between the condense-once and the per-pose path (see the module doc).
+
+    ``modal``: ``"full"`` (every fixed-interface mode: exact) or ``"reduced"`` (Craig-Bampton
+    with ``cb_modes`` fixed-interface modes per limb). ``invariance``: ``"auto"`` (compare the
+    condensations at three reference poses), ``"never"`` (always per pose)."""
+    outputs = tuple(outputs)
+    bad = [o for o in outputs if o not in OUTPUTS]
+    if bad:
+        raise SolverError(f"unknown sweep outputs {bad}; expected some of {list(OUTPUTS)}")
+    if modal not in ("full", "reduced"):
+        raise SolverError(f"modal must be 'full' or 'reduced'; got {modal!r}")
+    if modal == "reduced" and (cb_modes is None or cb_modes < 0):
+        raise SolverError("a reduced modal model needs cb_modes >= 0 fixed-interface modes per limb")
+    refs = reference_poses(robot, 3)
+    limbs = []
+    notes = []
+    want_modes = "frequencies" in outputs
+    for k, limb in enumerate(robot.limbs):
+        kept = cb_modes if modal == "reduced" else None
+        try:
+            cond = [_condense_at(robot, p, k, modes=True) for p in refs]
+        except SolverError as err:
+            limbs.append(LimbPlan(limb.name, k, False, None, kept, reason=str(err).splitlines()[0]))
+            continue
+        inv = invariance == "auto" and len(refs) >= 3 and all(same_condensed(cond[0], c) for c in cond[1:])
+        reason = "" if inv else ("its geometry in its frame changes with the pose" if invariance == "auto"
+                                 else "invariance detection off")
+        limbs.append(LimbPlan(limb.name, k, inv, cond[0].truncated(kept) if inv else None, kept, reason))
+        notes.append(f"limb {limb.name}: " + ("condensed once in its frame (pose-invariant)" if inv
+                                              else f"condensed per pose ({reason})"))
+    del want_modes
+    keys = tuple(j.key for limb in robot.limbs for j in limb.joints)
+    return SweepPlan(robot=robot, limbs=limbs, outputs=outputs, n_modes=int(n_modes), joint_keys=keys,
+                     gravity=np.asarray(robot.gravity, float), modal=modal, cb_modes=cb_modes,
+                     notes=notes)
+
+
+# ------------------------------------------------------------------------------ per pose data
+
+def _limb_state(robot, bp: BatchPoses, k: int, i: int) -> LimbState:
+    limb = robot.limbs[k]
+    bl = bp.limbs[k]
+    joints = tuple(JointState(key=j.key, type=j.type, p_base=bl.p_child[i, n], R_base_parent=bl.R_parent[i, n],
+                              R_base_child=bl.R_child[i, n], R_base_spring=bl.R_spring[i, n],
+                              q=np.zeros(0)) for n, j in enumerate(limb.joints))
+    links = tuple(LinkState(key=l.key, p_base_start=bl.link_start[i, n], p_base_end=bl.link_end[i, n],
+                            R_base_link=bl.R_link[i, n]) for n, l in enumerate(limb.links))
+    return LimbState(name=limb.name, joints=joints, links=links, R_base_limb=bl.R_limb[i])
+
+
+def _stack(items: list[LimbCondensed], N: int, idx: np.ndarray, template: LimbCondensed):
+    """Per-pose condensations into arrays (N, ...), NaN where not computed."""
+    def arr(name):
+        ref = getattr(template, name)
+        out = np.full((N,) + ref.shape, np.nan)
+        for i, c in zip(idx, items):
+            out[i] = getattr(c, name)
+        return out
+
+    return {n: arr(n) for n in ("K_w", "f0", "H", "E", "M_bb", "omega2", "M_eb")}
+
+
+def _per_pose_condensed(plan: SweepPlan, lp: LimbPlan, bp: BatchPoses, ok: np.ndarray):
+    robot = plan.robot
+    limb = robot.limbs[lp.index]
+    items, idx, failed = [], [], []
+    for i in np.flatnonzero(ok):
+        platform = Body(key="platform", kind="platform", first_dof=0, nodes=bp.p_ref[i][None, :])
+        try:
+            sub = assemble_limb(robot, limb, _limb_state(robot, bp, lp.index, i), platform, 6)
+            c = condense_limb(sub, bp.p_ref[i], bp.limbs[lp.index].R_limb[i], sub.joints[-1].p,
+                              modes="frequencies" in plan.outputs)
+        except SolverError:
+            failed.append(i)
+            continue
+        items.append(c.truncated(lp.n_modes))
+        idx.append(i)
+    if not items:
+        return None, np.array(failed, dtype=int)
+    return _stack(items, bp.n, np.array(idx), items[0]), np.array(failed, dtype=int)
+
+
+# --------------------------------------------------------------------------------- platform
+
+def _platform_load_mass(robot, bp: BatchPoses, g: np.ndarray):
+    """Weight wrench (N, 6) of platform and payloads at p_ref, and their mass (N, 6, 6)."""
+    N = bp.n
+    R, o, p_ref = bp.R_platform, bp.p_platform, bp.p_ref
+    F = np.zeros((N, 6))
+    M = np.zeros((N, 6, 6))
+    parts = [(robot.platform.mass, robot.platform.center_of_mass, robot.platform.inertia)]
+    parts += [(p.mass, p.center_of_mass, p.inertia) for p in robot.payloads]
+    for mass, com_local, inertia in parts:
+        com = o + np.einsum("nij,j->ni", R, np.asarray(com_local, float))
+        r = com - p_ref
+        f = mass * g
+        F[:, :3] += f
+        F[:, 3:] += np.cross(r, f)
+        H = hat_b(r)
+        I_c = R @ np.asarray(inertia, float) @ np.swapaxes(R, -1, -2)
+        M[:, :3, :3] += mass * np.eye(3)
+        M[:, :3, 3:] += -mass * H
+        M[:, 3:, :3] += mass * H
+        rr = np.einsum("ni,ni->n", r, r)
+        M[:, 3:, 3:] += I_c + mass * (rr[:, None, None] * np.eye(3) - r[:, :, None] * r[:, None, :])
+    return F, M
+
+
+def _block_rot(R: np.ndarray) -> np.ndarray:
+    T = np.zeros(R.shape[:-2] + (6, 6))
+    T[..., :3, :3] = R
+    T[..., 3:, 3:] = R
+    return T
+
+
+def _interface_maps(bp: BatchPoses, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """P (N, 6, 6) with w = P u_ref, and R_L (N, 3, 3)."""
+    bl = bp.limbs[k]
+    R_L = bl.R_limb
+    B = bl.p_child[:, -1]
+    A = np.broadcast_to(np.eye(6), (bp.n, 6, 6)).copy()
+    A[:, :3, 3:] = -hat_b(B - bp.p_ref)
+    return np.swapaxes(_block_rot(R_L), -1, -2) @ A, R_L
+
+
+def _spd_ok(K: np.ndarray) -> np.ndarray:
+    d = np.einsum("nii->ni", K)
+    good = np.all(d > 0, axis=1) & np.all(np.isfinite(K), axis=(1, 2))
+    s = 1.0 / np.sqrt(np.where(d > 0, d, 1.0))
+    S = s[:, :, None] * np.where(np.isfinite(K), K, 0.0) * s[:, None, :]
+    w = np.linalg.eigvalsh(S)
+    return good & (w[:, 0] > _tol.zero_eigenvalue_rel * np.maximum(w[:, -1], 1e-300))
+
+
+def _frequencies(plan: SweepPlan, K: np.ndarray, M_p: np.ndarray, P: list, cond: list, rows: np.ndarray):
+    """Lowest plan.n_modes frequencies (len(rows), n) of the Craig-Bampton model."""
+    n_out = plan.n_modes
+    Nr = rows.size
+    out = np.full((Nr, n_out), np.nan)
+    if Nr == 0:
+        return out
+    sizes = [c["omega2"].shape[-1] for c in cond]
+    n_tot = 6 + sum(sizes)
+    M00 = M_p[rows].copy()
+    for Pl, c in zip(P, cond):
+        Pr = Pl[rows]
+        M00 += np.swapaxes(Pr, -1, -2) @ c["M_bb"][rows] @ Pr
+    L = np.linalg.cholesky(K[rows])
+    Li = np.linalg.inv(L)
+    A = np.zeros((Nr, n_tot, n_tot))
+    A[:, :6, :6] = Li @ M00 @ np.swapaxes(Li, -1, -2)
+    o = 6
+    for Pl, c, m in zip(P, cond, sizes):
+        if m == 0:
+            continue
+        w = np.sqrt(c["omega2"][rows])  # (Nr, m)
+        Meb = c["M_eb"][rows] @ Pl[rows]  # (Nr, m, 6)
+        B = Li @ np.swapaxes(Meb, -1, -2) / w[:, None, :]  # (Nr, 6, m)
+        A[:, :6, o:o + m] = B
+        A[:, o:o + m, :6] = np.swapaxes(B, -1, -2)
+        A[:, np.arange(o, o + m), np.arange(o, o + m)] = 1.0 / c["omega2"][rows]
+        o += m
+    mu = np.linalg.eigvalsh(A)[:, ::-1][:, :n_out]
+    k = min(n_out, n_tot)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out[:, :k] = np.sqrt(1.0 / mu[:, :k]) / (2.0 * np.pi)
+    return out
+
+
+def solve_chunk(plan: SweepPlan, ind: np.ndarray) -> dict:
+    """Solve N poses (independent coordinates ``ind`` (N, n_ind), SI) batched. Returns arrays:
+    ``status`` (N,) int8 (index into :data:`STATUS`), ``coords`` (N, 6), ``displacement``
+    (N, 6), ``stiffness`` (N, 6, 6), ``reaction_base`` / ``reaction_joint`` (N, n_joints, 6),
+    ``frequencies`` (N, n_modes) — those asked for in ``plan.outputs``."""
+    robot = plan.robot
+    bp = solve_batch(robot, ind)
+    N = bp.n
+    status = np.where(bp.reached, 0, 1).astype(np.int8)
+    status[(status == 0) & ~(bp.rcond >= _tol.singular_rcond)] = 2
+    ok = status == 0
+    cond, P, RL = [], [], []
+    for lp in plan.limbs:
+        Pl, R_L = _interface_maps(bp, lp.index)
+        P.append(Pl)
+        RL.append(R_L)
+        if lp.invariant:
+            c = lp.condensed
+            cond.append({n: np.broadcast_to(getattr(c, n), (N,) + getattr(c, n).shape)
+                         for n in ("K_w", "f0", "H", "E", "M_bb", "omega2", "M_eb")})
+        else:
+            c, failed = _per_pose_condensed(plan, lp, bp, ok)
+            if failed.size:
+                status[failed] = 2
+                ok = status == 0
+            if c is None:
+                c = {n: np.full((N, 1), np.nan) for n in ("K_w", "f0", "H", "E", "M_bb", "omega2", "M_eb")}
+                status[ok] = 2
+                ok = status == 0
+            cond.append(c)
+    g = plan.gravity
+    F_p, M_p = _platform_load_mass(robot, bp, g)
+    K = np.zeros((N, 6, 6))
+    F = F_p.copy()
+    gl = []
+    for Pl, R_L, c in zip(P, RL, cond):
+        Pt = np.swapaxes(Pl, -1, -2)
+        K += Pt @ c["K_w"] @ Pl
+        g_l = np.einsum("nji,j->ni", R_L, g)
+        gl.append(g_l)
+        F -= np.einsum("nij,njk,nk->ni", Pt, c["f0"], g_l)
+    K = 0.5 * (K + np.swapaxes(K, -1, -2))
+    spd = np.zeros(N, bool)
+    if ok.any():
+        spd[ok] = _spd_ok(K[ok])
+    status[ok & ~spd] = 2
+    ok = status == 0
+    rows = np.flatnonzero(ok)
+    out = {"status": status, "coords": bp.coords.copy(), "message": bp.messages}
+    u = np.full((N, 6), np.nan)
+    if rows.size:
+        u[rows] = np.linalg.solve(K[rows], F[rows][..., None])[..., 0]
+    if "displacement" in plan.outputs:
+        out["displacement"] = u
+    if "stiffness" in plan.outputs:
+        Kout = np.full((N, 6, 6), np.nan)
+        Kout[rows] = K[rows]
+        out["stiffness"] = Kout
+    if "reactions" in plan.outputs:
+        nj = len(plan.joint_keys)
+        rb = np.full((N, nj, 6), np.nan)
+        rj = np.full((N, nj, 6), np.nan)
+        j0 = 0
+        for lp, Pl, R_L, c, g_l in zip(plan.limbs, P, RL, cond, gl):
+            bl = bp.limbs[lp.index]
+            n_l = len(robot.limbs[lp.index].joints)
+            if rows.size:
+                w = np.einsum("nij,nj->ni", Pl[rows], u[rows])
+                loc = (np.einsum("nkij,nj->nki", c["H"][rows], w)
+                       + np.einsum("nkij,nj->nki", c["E"][rows], g_l[rows]))  # (Nr, n_l, 6)
+                Rr = R_L[rows]
+                base = np.concatenate([np.einsum("nij,nkj->nki", Rr, loc[..., :3]),
+                                       np.einsum("nij,nkj->nki", Rr, loc[..., 3:])], axis=-1)
+                Rs = bl.R_spring[rows]  # (Nr, n_l, 3, 3)
+                joint = np.concatenate([np.einsum("nkji,nkj->nki", Rs, base[..., :3]),
+                                        np.einsum("nkji,nkj->nki", Rs, base[..., 3:])], axis=-1)
+                rb[rows, j0:j0 + n_l] = base
+                rj[rows, j0:j0 + n_l] = joint
+            j0 += n_l
+        out["reaction_base"] = rb
+        out["reaction_joint"] = rj
+    if "frequencies" in plan.outputs:
+        f = np.full((N, plan.n_modes), np.nan)
+        f[rows] = _frequencies(plan, K, M_p, P, cond, rows)
+        out["frequencies"] = f
+    return out
+
+
+__all__ += ["DIRECTIONS"]
