@@ -10,6 +10,11 @@ from . import errors
 from .errors import KinematicsError, ModelError, PkmKedError, SolverError
 from .material import Material
 from .tolerances import Tolerances, tolerances
+from . import elements
+from .topology import load_robot
+from .kinematics import solve_pose
+from .solvers.static import solve_static
+from .condense import cartesian_stiffness
 
 __version__ = "0.1.0"
 
@@ -21,6 +26,11 @@ __all__ = [
     "PkmKedError",
     "SolverError",
     "Material",
+    "elements",
+    "load_robot",
+    "solve_pose",
+    "solve_static",
+    "cartesian_stiffness",
     "Tolerances",
     "tolerances",
 ]

@@ -1,0 +1,85 @@
+"""Commands on one robot file: ``check``, ``schema``, ``solve``."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from . import friendly, pose_coords
+
+
+def _wrench(text: str | None) -> list[float] | None:
+    from ..errors import ModelError
+
+    if text is None:
+        return None
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        values = []
+    if len(values) != 6:
+        raise ModelError("cannot read the wrench", path="--wrench",
+                         expected="six numbers Fx,Fy,Fz,Mx,My,Mz in N and N*m (base frame)", got=repr(text))
+    return values
+
+
+def _point(text: str | None) -> list[float] | None:
+    from ..errors import ModelError
+
+    if text is None:
+        return None
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        values = []
+    if len(values) != 3:
+        raise ModelError("cannot read the point", path="--point",
+                         expected="three numbers x,y,z in m (base frame)", got=repr(text))
+    return values
+
+
+def register(app: typer.Typer) -> None:
+    @app.command()
+    @friendly
+    def check(file: Path = typer.Argument(..., help="robot file (YAML)")):
+        """Validate a robot file; print its limbs, joints, dof counts and pose coordinates."""
+        from ..describe import describe_robot
+        from ..topology import load_robot
+
+        typer.echo(describe_robot(load_robot(file)))
+
+    @app.command()
+    @friendly
+    def schema():
+        """Print the JSON Schema of robot files (for editors)."""
+        from ..describe import robot_json_schema
+
+        typer.echo(json.dumps(robot_json_schema(), indent=2))
+
+    @app.command()
+    @friendly
+    def solve(
+        file: Path = typer.Argument(..., help="robot file (YAML)"),
+        pose: str = typer.Option("", help="independent pose coordinates, e.g. psi=0,theta=10deg,p_z=875mm "
+                                          "(missing ones take their home values)"),
+        gravity: bool = typer.Option(True, help="apply the file's gravity"),
+        wrench: Optional[str] = typer.Option(None, help="external wrench Fx,Fy,Fz,Mx,My,Mz (N, N*m, base frame)"),
+        point: Optional[str] = typer.Option(None, help="where the wrench acts: x,y,z (m, base frame; "
+                                                       "default the platform reference point)"),
+        json_out: Optional[Path] = typer.Option(None, "--json", help="write the result as JSON"),
+    ):
+        """Quasi-static deflection and joint reactions at one pose."""
+        from ..solvers.static import solve_static
+        from ..topology import load_robot
+
+        robot = load_robot(file)
+        p = robot.pose(**pose_coords(robot, pose))
+        res = solve_static(robot, p, gravity=gravity, wrench=_wrench(wrench), point=_point(point))
+        typer.echo(f"{robot.name} at " + ", ".join(f"{k}={v:.6g}" for k, v in p.coords.items()) + " (SI)")
+        typer.echo(res.format_table())
+        if json_out is not None:
+            json_out.write_text(json.dumps(res.to_dict(), indent=2))
+            typer.echo(f"wrote {json_out}")
