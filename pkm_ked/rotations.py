@@ -45,7 +45,7 @@ CONVENTIONS = ("ZXZ", "XYZ")
 
 def hat(w: np.ndarray) -> np.ndarray:
     """Skew matrix [w]x (3, 3) with [w]x v = w x v."""
-    x, y, z = (float(v) for v in w)
+    x, y, z = w.tolist() if isinstance(w, np.ndarray) else (float(v) for v in w)
     return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
 
 
@@ -79,7 +79,7 @@ def rot_z(angle) -> np.ndarray:
 
 def rot_axis(axis: np.ndarray, angle: float) -> np.ndarray:
     """Rotation by ``angle`` (rad) about the unit vector ``axis`` (3,), Rodrigues, (3, 3)."""
-    x, y, z = (float(v) for v in axis)
+    x, y, z = axis.tolist() if isinstance(axis, np.ndarray) else (float(v) for v in axis)
     c, s = math.cos(angle), math.sin(angle)
     C = 1.0 - c
     return np.array([[c + x * x * C, x * y * C - z * s, x * z * C + y * s],
