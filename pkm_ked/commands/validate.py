@@ -44,6 +44,7 @@ def register(app: typer.Typer) -> None:
         frame: Optional[str] = typer.Option(None, "--frame", help="limb | base (default: the table's header)"),
         acting_on: Optional[str] = typer.Option(None, "--acting-on", help="limb | platform (default: the table's header)"),
         tol: Optional[float] = typer.Option(None, "--tol", help="residual tolerance, N and N*m (default pk.tolerances.audit_residual)"),
+        signs: str = typer.Option("+1,+1", "--signs", help="signs of the limb frame's u and w in the table's reading, e.g. +1,-1"),
         readings: bool = typer.Option(False, "--readings", help="also try every reading (frames, signs, gravity axis, free centre of mass)"),
     ):
         """Check a published joint-reaction table against platform and limb equilibrium.
@@ -57,7 +58,16 @@ def register(app: typer.Typer) -> None:
         coords = parse_assignments(pose, what="pose")
         p = robot.pose(**coords)
         tables = [read_reaction_table(t) for t in reactions]
-        res = audit_reactions(robot, p, tables, frame=frame, acting_on=acting_on, tol=tol)
+        try:
+            su, sw = (int(float(x)) for x in signs.split(","))
+            if {su, sw} - {1, -1}:
+                raise ValueError
+        except ValueError:
+            from ..errors import ModelError
+
+            raise ModelError(f"cannot read --signs {signs!r}", path="--signs", expected="two of +1 / -1, e.g. +1,-1",
+                             got=repr(signs))
+        res = audit_reactions(robot, p, tables, frame=frame, acting_on=acting_on, tol=tol, signs=(su, sw))
         typer.echo(f"robot: {file}   pose: " + ", ".join(f"{k}={v:.6g}" for k, v in p.independent.items()))
         typer.echo(res.format())
         if readings:

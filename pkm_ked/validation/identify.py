@@ -297,53 +297,75 @@ def identify_sprint_z3(robot: Robot, *, coords: dict | None = None, data: dict |
 
 
 def _fmt(x: float) -> str:
-    return f"{x:.6g}"
+    return f"{x:.10g}"
 
 
 def write_identified_robot(source_file: str | Path, out_file: str | Path, ident: IdentificationResult,
                            base_robot: Robot, *, alternatives: list[IdentificationResult] = ()) -> str:
     """Write a copy of ``source_file`` with the identified limb section (a ``general``
-    section with s Iy, s Iz) and centre of mass, and a ``source:`` block that says what was
-    fitted to what. Returns the text written."""
-    text = Path(source_file).read_text()
+    section with s Iy, s Iz; A, J and the shear factors kept) and centre of mass, and a
+    ``source:`` block that says what was fitted to what (the superseded assumptions on the
+    same paths are removed). Round-trip YAML: the file's comments are kept. Returns the text."""
+    import io
+
+    from ruamel.yaml import YAML
+    from ruamel.yaml.comments import CommentedMap, CommentedSeq
+    from ruamel.yaml.scalarstring import FoldedScalarString
+
+    src = Path(source_file)
+    yaml = YAML()
+    yaml.width = 100
+    data = yaml.load(src.read_text())
     sec = next(l for l in base_robot.limbs[0].links if isinstance(l, ElasticLink)).sections[0]
     s = ident.parameters["ei_scale"]
     zc = ident.parameters["com_z_m"]
     u = ident.uncertainty
-    sec_line = (f"  limb_body: {{shape: general, A: {_fmt(sec.A)} m^2, Iy: {_fmt(s * sec.Iy)} m^4, "
-                f"Iz: {_fmt(s * sec.Iz)} m^4, J: {_fmt(sec.J)} m^4, shear_factor_y: {_fmt(sec.shear_factor_y)}, "
-                f"shear_factor_z: {_fmt(sec.shear_factor_z)}}}")
-    text, n1 = re.subn(r"^  limb_body: \{.*\}$", sec_line, text, count=1, flags=re.M)
-    text, n2 = re.subn(r"^(platform:\n(?:  .*\n)*?)  center_of_mass: .*$",
-                       lambda m: m.group(1) + f"  center_of_mass: [0, 0, {_fmt(zc)} m]", text, count=1,
-                       flags=re.M)
-    if n1 != 1 or n2 != 1:
-        raise ValueError("the robot file does not have the expected limb_body section / platform centre of mass lines")
-    alt = "; ".join(f"{a.branch.split('(')[0].strip()}: ei_scale {a.parameters['ei_scale']:.4g}, "
-                    f"com_z {a.parameters['com_z_m'] * 1e3:.4g} mm" for a in alternatives)
+    section_name = next(iter(data["sections"]))
+    new_sec = CommentedMap([("shape", "general"), ("A", f"{_fmt(sec.A)} m^2"), ("Iy", f"{_fmt(s * sec.Iy)} m^4"),
+                            ("Iz", f"{_fmt(s * sec.Iz)} m^4"), ("J", f"{_fmt(sec.J)} m^4"),
+                            ("shear_factor_y", float(_fmt(sec.shear_factor_y))),
+                            ("shear_factor_z", float(_fmt(sec.shear_factor_z)))])
+    new_sec.fa.set_flow_style()
+    data["sections"][section_name] = new_sec
+    com = CommentedSeq([0, 0, f"{_fmt(zc)} m"])
+    com.fa.set_flow_style()
+    data["platform"]["center_of_mass"] = com
+    rel = src.as_posix()
+    try:
+        rel = src.resolve().relative_to(Path(__file__).resolve().parents[2]).as_posix()
+    except ValueError:
+        pass
+    alt = "; ".join(f"{a.branch.split('(')[0].strip()}: {a.parameters}" for a in alternatives)
     entries = [
-        ("sections.limb_body",
-         f"general section: the assumed box's Iy and Iz times ei_scale = {s:.6g} (+- {u['ei_scale']:.2g}); A, J kept",
-         f"IDENTIFIED by pkm_ked.validation.identify.identify_sprint_z3: fitted, together with "
-         f"platform.center_of_mass, to Table 2's eps_px = 363.67 um and xi_py = -3.0686e-4 rad at the "
-         f"home pose (p_z = 875 mm, theta = psi = 0), branch of this file. Exactly determined (2 "
-         f"parameters, 2 numbers): residuals {ident.residual['eps_px']:.2e} m, {ident.residual['xi_py']:.2e} rad; "
-         f"uncertainty from the printed digits only. These two numbers therefore cannot count as reproduced."),
+        (f"sections.{section_name}",
+         f"general section: Iy and Iz of the assumed section ({sec.kind}) times ei_scale = {s:.6g} "
+         f"(+- {u['ei_scale']:.2g}); A, J kept",
+         f"IDENTIFIED by pkm_ked.validation.identify.identify_sprint_z3 (mode com): fitted, together with "
+         f"platform.center_of_mass, to Table 2's eps_px = 363.67 um and xi_py = -3.0686e-4 rad at the home "
+         f"pose (p_z = 875 mm, theta = psi = 0), on this file's branch. Exactly determined (2 parameters, "
+         f"2 numbers): residuals {ident.residual['eps_px']:.1e} m and {ident.residual['xi_py']:.1e} rad; the "
+         f"+- is the effect of the printed digits only. These two numbers therefore do not count as "
+         f"reproduced. Supersedes the assumed section of {rel}."),
         ("platform.center_of_mass",
          f"[0, 0, {zc:.6g} m] (+- {u['com_z_m']:.2g} m from the printed digits)",
-         "IDENTIFIED with the limb section above, from the same two numbers. The paper gives no centre "
-         "of mass; with the load at B every symmetric model has eps_px / xi_py fixed by the geometry "
-         "(-1.352 m here) against the paper's -1.1851 m, so only the load's height can match both."
-         + (f" Other branch: {alt}." if alt else "")),
+         "IDENTIFIED with the limb section above, from the same two numbers. The paper gives no centre of "
+         "mass; with the load at B every symmetric model has eps_px / xi_py fixed by the geometry (-1.352 m "
+         "here, whatever the stiffnesses) against the paper's -1.1851 m, so only the load's height can "
+         f"match both. Supersedes the assumed centre of mass B of {rel}." + (f" Alternatives: {alt}." if alt else "")),
     ]
-    block = "".join(f"    - path: {p}\n      value: \"{v}\"\n      reason: >-\n        {r}\n" for p, v, r in entries)
-    text, n3 = re.subn(r"^(  assumed:\n)", lambda m: m.group(1) + block, text, count=1, flags=re.M)
-    if n3 != 1:
-        raise ValueError("the robot file has no 'assumed:' list in its source block")
-    header = ("# GENERATED by `pkm-ked validate sprint-z3` (pkm_ked/validation/identify.py) from\n"
-              f"# {Path(source_file).as_posix()}: do not edit; the two IDENTIFIED entries of source.assumed\n"
-              "# say what was fitted to what.\n")
-    text = header + text.replace("name: Sprint Z3 3-PRS spindle head\n",
-                                 "name: Sprint Z3 3-PRS spindle head (identified from Table 2)\n", 1)
+    assumed = data["source"]["assumed"]
+    keep = [a for a in assumed if a["path"] not in {p for p, _, _ in entries}]
+    new = CommentedSeq()
+    for path, value, reason in entries:
+        new.append(CommentedMap([("path", path), ("value", value), ("reason", FoldedScalarString(reason))]))
+    for a in keep:
+        new.append(a)
+    data["source"]["assumed"] = new
+    data["name"] = str(data["name"]) + " (identified from Table 2)"
+    buf = io.StringIO()
+    yaml.dump(data, buf)
+    header = (f"# GENERATED by `pkm-ked validate sprint-z3` (pkm_ked/validation/identify.py) from {rel}:\n"
+              "# do not edit. The IDENTIFIED entries of source.assumed say what was fitted to what.\n")
+    text = header + buf.getvalue()
     Path(out_file).write_text(text)
     return text

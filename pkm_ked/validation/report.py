@@ -72,8 +72,14 @@ def _short_evidence(e: Entry) -> str:
         return (f"fitted: ei_scale = {fmt(idn.get('ei_scale'))}, com_z = {fmt(idn.get('com_z_m'))} m "
                 f"(from {', '.join(ev.get('fitted_to', []))})")
     if "depends_on" in ev:
-        return "CoM at B assumed (see evidence)"
-    return ev.get("why", ev.get("symmetry", ""))[:80] if isinstance(ev.get("why", ev.get("symmetry", "")), str) else ""
+        return "within tolerance; depends on the assumed CoM (B), see §3"
+    if "why" in ev:
+        return str(ev["why"])
+    if "symmetry" in ev:
+        return "zero by the mirror symmetry"
+    if e.status == Status.REPRODUCED and e.rel_diff is None:
+        return "printed zero: model zero to round-off"
+    return ""
 
 
 def entries_table(entries) -> str:

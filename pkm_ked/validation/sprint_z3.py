@@ -583,7 +583,7 @@ def run_sprint_z3(*, out_dir: Path | None = None, figures: bool = True, maps: bo
                                             f"displacements {alt_point.parameters['report_point_z_m'] * 1e3:.0f} mm "
                                             "beyond B (then both hold)")
                 entries.append(Entry(id=eid, paper=paper, model=model, status=st, evidence=ev, unit=unit,
-                                     label=tab.labels[j]))
+                                     label=tab.labels[j], zero_level=atol))
 
     # ---- Figs. 9-10 and the maps
     figs = []

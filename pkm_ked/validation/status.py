@@ -70,12 +70,14 @@ class Entry:
     evidence: dict = field(default_factory=dict)
     unit: str = ""
     label: str = ""
+    #: |paper| at or below this is a printed zero: no relative difference is shown
+    zero_level: float = 0.0
 
     @property
     def rel_diff(self) -> float | None:
         if self.model is None:
             return None
-        if self.paper == 0:
+        if abs(self.paper) <= self.zero_level or self.paper == 0:
             return None
         return (self.model - self.paper) / abs(self.paper)
 
