@@ -196,3 +196,11 @@ def test_limb_substructure_embeds_in_global(asm):
         P = sp.csr_matrix((np.ones(g.size), (g, np.arange(g.size))), shape=(asm.n_dofs, g.size))
         K = K + P @ limb.K @ P.T
     assert abs(K - asm.K).max() <= 1e-14 * abs(asm.K).max()
+
+
+def test_dof_labels(asm):
+    labels = asm.dof_labels()
+    assert len(labels) == asm.n_dofs
+    assert labels[:6] == ["platform.dx", "platform.dy", "platform.dz", "platform.rx", "platform.ry", "platform.rz"]
+    b = asm.body("limb3.body")
+    assert labels[b.node_dof(-1)[5]] == f"limb3.body[{b.n_nodes - 1}].rz"

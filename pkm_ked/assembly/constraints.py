@@ -65,7 +65,7 @@ def eliminate(C: sp.spmatrix, n_protected: int = 6, labels=None) -> Elimination:
         mag = np.abs(row) * available
         big = mag.max()
         if not size0[i] > 0.0 or big <= DEPENDENT_REL * size0[i]:
-            what = str(labels[i]) if labels is not None else f"row {i}"
+            what = f"constraint row {i}"
             if labels is not None:
                 lab = labels[i]
                 what = (f"rigid direction {lab.direction} of joint {lab.joint!r}"

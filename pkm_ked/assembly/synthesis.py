@@ -9,7 +9,7 @@ therefore rebuild (or condense) one limb at a time onto its interface with the p
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
@@ -17,7 +17,7 @@ import scipy.sparse as sp
 from ..errors import SolverError
 from ..model import DIRECTIONS, ElasticLink, RigidLink
 from .bodies import beam_link_matrices, beam_link_weight, rigid_body_mass, rigid_body_weight
-from .dofs import Body, point_map, rigid_map
+from .dofs import Body, rigid_map
 from .joints import JointCoupling, couple
 
 __all__ = ["ConstraintLabel", "LimbSubstructure", "Assembly", "assemble", "assemble_limb"]
@@ -124,7 +124,6 @@ class Assembly:
     F_gravity_unit: np.ndarray
     C: sp.csr_matrix
     constraints: tuple[ConstraintLabel, ...]
-    _index: dict = field(default_factory=dict, repr=False, compare=False)
 
     @property
     def F_gravity(self) -> np.ndarray:
@@ -152,6 +151,15 @@ class Assembly:
             if limb.name == name:
                 return limb
         raise KeyError(f"no limb {name!r}; limbs: {[l.name for l in self.limbs]}")
+
+    def dof_labels(self) -> list[str]:
+        """A name for every dof: ``"platform.dx"``, ``"limb1.body[3].rz"``, ``"...kx"``."""
+        names6 = ("dx", "dy", "dz", "rx", "ry", "rz")
+        out = list(f"platform.{n}" for n in names6)
+        for b in self.bodies[1:]:
+            per = ("u", "v", "w", "rx", "ry", "rz", "kx", "ky", "kz")[:b.node_dofs]
+            out += [f"{b.key}[{i}].{n}" for i in range(b.n_nodes) for n in per]
+        return out
 
     def body_of_dof(self, dof: int) -> Body:
         for b in self.bodies:
@@ -385,6 +393,3 @@ def assemble(robot, pose, *, curvature_bc: bool = True) -> Assembly:
                     joints=tuple(joints), limbs=tuple(limbs), K=K, M=M, F_gravity_unit=Fg,
                     C=C, constraints=tuple(labels))
 
-
-# re-exported for callers that need a body's field at a point
-__all__ += ["point_map"]
