@@ -70,13 +70,15 @@ def register(app: typer.Typer) -> None:
         point: Optional[str] = typer.Option(None, help="where the wrench acts: x,y,z (m, base frame; "
                                                        "default the platform reference point)"),
         json_out: Optional[Path] = typer.Option(None, "--json", help="write the result as JSON"),
+        check_range: bool = typer.Option(True, help="reject coordinates outside the file's ranges"),
     ):
         """Quasi-static deflection and joint reactions at one pose."""
+        from ..kinematics import solve_pose
         from ..solvers.static import solve_static
         from ..topology import load_robot
 
         robot = load_robot(file)
-        p = robot.pose(**pose_coords(robot, pose))
+        p = solve_pose(robot, pose_coords(robot, pose), check_range=check_range)
         res = solve_static(robot, p, gravity=gravity, wrench=_wrench(wrench), point=_point(point))
         typer.echo(f"{robot.name} at " + ", ".join(f"{k}={v:.6g}" for k, v in p.coords.items()) + " (SI)")
         typer.echo(res.format_table())
