@@ -72,6 +72,6 @@ def test_solve_unreachable_pose_exits_2_naming_the_limb():
     f = str(ROOT / "robots" / "sprint_z3.yaml")
     r = runner.invoke(app, ["solve", f, "--pose", "p_z=3m"])
     assert r.exit_code == 2 and "outside its range" in r.output
-    r = runner.invoke(app, ["solve", f, "--pose", "theta=85deg", "--no-check-range"])
+    r = runner.invoke(app, ["solve", f, "--pose", "theta=150deg", "--no-check-range"])
     assert r.exit_code == 2
     assert "limb" in r.output and "Traceback" not in r.output
