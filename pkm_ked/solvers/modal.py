@@ -11,9 +11,11 @@ Small models (up to :data:`DENSE_MAX` reduced dof) use the dense symmetric-defin
 ``scipy.sparse.linalg.eigsh`` in shift-invert mode about sigma = 0 (one sparse factorization
 of K_r). Mode shapes are mass-normalized: Phi^T M Phi = I, Phi^T K Phi = diag(omega^2).
 
-A massless dof (a rigid link of zero mass that is free to move) makes M_r singular; the
-dense path then solves the reciprocal problem M_r y = mu K_r y (mu = 1/omega^2, K_r positive
-definite), which simply leaves out the infinite frequencies.
+The dense path solves the reciprocal problem M_r y = mu K_r y (mu = 1/omega^2, K_r positive
+definite): the lowest frequencies are then the largest mu and keep full relative accuracy
+(eigh(K_r, M_r) would give them only to eps * omega_max^2 / omega^2), and a massless dof (a
+rigid link of zero mass that is free to move, M_r singular) simply drops out as an
+infinite frequency.
 """
 
 from __future__ import annotations
@@ -96,12 +98,10 @@ def reduced_matrices(asm):
 
 
 def _dense(K: np.ndarray, M: np.ndarray, n: int):
-    try:
-        w2, Y = sla.eigh(K, M, subset_by_index=[0, n - 1])
-        return w2, Y
-    except (np.linalg.LinAlgError, ValueError):
-        pass
-    # M singular (massless dof): M y = mu K y, largest mu = 1/omega^2
+    """The n lowest pairs from the reciprocal problem M y = mu K y (mu = 1/omega^2, the
+    largest mu): K is positive definite for a structure that is no mechanism, M may be
+    singular, and the low frequencies keep full relative accuracy (the error of each mu is
+    relative to the largest, which is the one wanted)."""
     try:
         mu, Y = sla.eigh(M, K, subset_by_index=[K.shape[0] - n, K.shape[0] - 1])
     except (np.linalg.LinAlgError, ValueError):

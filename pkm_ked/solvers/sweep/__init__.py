@@ -1,1 +1,136 @@
-"""Workspace sweeps (placeholder until the driver lands)."""
+"""Workspace sweeps: quasi-static and modal solutions over many poses at once.
+
+``sweep(robot, grid, fixed)`` solves every combination of the grid's coordinate values
+(the robot's independent pose coordinates, SI) and returns an :class:`xarray.Dataset`
+(:mod:`pkm_ked.results_xr`). The poses are cut into chunks of whole grid rows; each chunk
+is solved on a leading batch axis (:mod:`.core`): vectorized loop closure
+(:mod:`.batch_kinematics`), limbs condensed in their own frames onto the platform
+interface (:mod:`.batch_limbs`; a pose-invariant limb once per sweep), batched 6x6 solves
+for the displacement, reaction maps for every joint, Craig-Bampton frequencies
+(:mod:`.reduced`). ``method="loop"`` solves each pose with the single-pose API instead
+(:mod:`.loop`), the reference. Chunks run in process, on local processes (``workers``) or
+on a dask cluster (``scheduler``) (:mod:`.executors`), with identical results.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+import numpy as np
+
+from ...errors import ModelError
+from .core import OUTPUTS, STATUS, SweepPlan, make_plan, solve_chunk
+from .executors import run_chunks
+
+__all__ = ["sweep", "sweep_arrays", "grid_poses", "make_plan", "solve_chunk", "SweepPlan",
+           "OUTPUTS", "STATUS", "DEFAULT_CHUNK"]
+
+#: default number of poses per chunk (rounded to whole grid rows)
+DEFAULT_CHUNK = 4096
+
+
+def grid_poses(robot, grid: Mapping, fixed: Mapping | None = None):
+    """(grid dict of 1-D float arrays, fixed dict, ind (N, n_ind)): every combination of the
+    grid values (C order, the last name fastest), the other independent coordinates at
+    their ``fixed`` values or home."""
+    ps = robot.pose_spec
+    valid = [c.name for c in ps.independent]
+    fixed = dict(fixed or {})
+    grid = {k: np.atleast_1d(np.asarray(v, dtype=float)) for k, v in grid.items()}
+    for name in list(grid) + list(fixed):
+        if name not in valid:
+            hint = (f"{name} is a dependent coordinate (found by loop closure)" if name in ps.names else None)
+            raise ModelError(f"unknown pose coordinate {name!r} for robot {robot.name!r}", path="grid",
+                             expected=f"one of the independent coordinates {valid}", got=repr(name), hint=hint)
+    both = set(grid) & set(fixed)
+    if both:
+        raise ModelError(f"coordinates {sorted(both)} are both on the grid and fixed", path="grid")
+    for k, v in grid.items():
+        if v.ndim != 1 or v.size == 0 or not np.all(np.isfinite(v)):
+            raise ModelError(f"grid values of {k} must be a non-empty 1-D array of finite numbers",
+                             path=f"grid.{k}", got=repr(v))
+    home = ps.home()
+    full_fixed = {c.name: float(fixed.get(c.name, home[c.name])) for c in ps.independent if c.name not in grid}
+    names = list(grid)
+    mesh = np.meshgrid(*[grid[n] for n in names], indexing="ij") if names else []
+    N = int(np.prod([grid[n].size for n in names])) if names else 1
+    ind = np.empty((N, len(valid)))
+    for j, c in enumerate(ps.independent):
+        ind[:, j] = mesh[names.index(c.name)].ravel() if c.name in grid else full_fixed[c.name]
+    return grid, full_fixed, ind
+
+
+def _chunks(ind: np.ndarray, grid: dict, chunk_size: int) -> list:
+    row = int(list(grid.values())[-1].size) if grid else 1
+    per = max(row, (max(1, int(chunk_size)) // row) * row)
+    return [ind[k:k + per] for k in range(0, ind.shape[0], per)]
+
+
+def _merge(results: list) -> dict:
+    out = {}
+    for key in results[0]:
+        if key == "message":
+            msgs, off = {}, 0
+            for r in results:
+                for i, m in r["message"].items():
+                    msgs[off + i] = m
+                off += len(r["status"])
+            out[key] = msgs
+        else:
+            out[key] = np.concatenate([r[key] for r in results], axis=0)
+    return out
+
+
+def sweep_arrays(robot, ind: np.ndarray, *, outputs=("displacement", "reactions", "stiffness", "frequencies"),
+                 n_modes: int = 6, method: str = "auto", chunk_size: int = DEFAULT_CHUNK, workers=None,
+                 scheduler=None, progress=None, modal: str = "full", cb_modes: int | None = None,
+                 plan: SweepPlan | None = None, row: int = 1) -> tuple[dict, SweepPlan]:
+    """The flat chunk outputs (see :func:`.core.solve_chunk`) of poses ``ind`` (N, n_ind)."""
+    if method not in ("auto", "batched", "loop"):
+        raise ModelError(f"unknown sweep method {method!r}", path="method", expected="auto, batched or loop")
+    if plan is None:
+        plan = make_plan(robot, outputs, n_modes, modal=modal, cb_modes=cb_modes,
+                         invariance="auto" if method != "loop" else "never")
+    per = max(row, (max(1, int(chunk_size)) // row) * row)
+    chunks = [ind[k:k + per] for k in range(0, ind.shape[0], per)]
+    results = run_chunks(plan, chunks, method="loop" if method == "loop" else "batched",
+                         workers=workers, scheduler=scheduler, progress=progress)
+    return _merge(results), plan
+
+
+def sweep(robot, grid: Mapping, fixed: Mapping | None = None, *,
+          outputs=("displacement", "reactions", "stiffness", "frequencies"), n_modes: int = 6,
+          method: str = "auto", chunk_size: int = DEFAULT_CHUNK, workers: int | None = None,
+          scheduler=None, progress=None, modal: str = "full", cb_modes: int | None = None):
+    """Solve ``robot`` at every combination of ``grid`` (name -> values, SI: m, rad) with the
+    other independent coordinates at ``fixed`` (or home), returning an xarray.Dataset.
+
+    ``outputs``: any of ``displacement`` (platform, under the robot's weights),
+    ``reactions`` (every joint, base and joint frames), ``stiffness`` (6x6 Cartesian),
+    ``frequencies`` (the ``n_modes`` lowest). ``method``: ``"auto"``/``"batched"`` (the
+    batched path) or ``"loop"`` (single-pose solves, the reference). ``chunk_size``: poses
+    per chunk (whole grid rows). ``workers``: local processes; ``scheduler``: a dask
+    ``Client`` or ``"tcp://host:port"``. ``progress(done, total)``: called per chunk.
+    ``modal``: ``"full"`` (exact) or ``"reduced"`` (Craig-Bampton, ``cb_modes``
+    fixed-interface modes per limb). Poses whose loops do not close are marked
+    ``unreachable`` and singular ones ``singular`` (variable ``status``), their outputs NaN.
+    """
+    from ...results_xr import build_dataset
+
+    grid, full_fixed, ind = grid_poses(robot, grid, fixed)
+    row = int(list(grid.values())[-1].size) if grid else 1
+    arrays, plan = sweep_arrays(robot, ind, outputs=outputs, n_modes=n_modes, method=method,
+                                chunk_size=chunk_size, workers=workers, scheduler=scheduler,
+                                progress=progress, modal=modal, cb_modes=cb_modes, row=row)
+    modal_txt = ("full (every fixed-interface mode)" if plan.modal == "full"
+                 else f"reduced (Craig-Bampton, {plan.cb_modes} fixed-interface modes per limb)")
+    attrs = {"method": "loop" if method == "loop" else "batched",
+             "modal_model": modal_txt if "frequencies" in plan.outputs else "",
+             "notes": "; ".join(plan.notes),
+             "executor": ("dask" if scheduler is not None else
+                          f"processes ({workers})" if workers and int(workers) > 1 else "in-process")}
+    return build_dataset(robot, grid, full_fixed, arrays, n_modes=n_modes, attrs=attrs)
+
+
+del math
