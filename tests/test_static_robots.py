@@ -52,7 +52,7 @@ def _check_equilibrium(res):
     assert res.max_body_residual <= EQ * res.load_scale
 
 
-Z3_POSES = [dict(), dict(psi=0.7, theta=0.35, p_z=0.80), dict(psi=1.2, theta=0.6, p_z=0.95),
+Z3_POSES = [dict(), dict(psi=0.7, theta=0.35, p_z=0.80), dict(psi=2.5, theta=0.6, p_z=0.95),
             dict(psi=5.0, theta=0.15, p_z=0.78)]
 
 
