@@ -16,7 +16,7 @@ app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_
                   help="Kineto-elastodynamics of parallel kinematic machines.")
 
 #: command modules, in the order their commands appear in --help
-COMMAND_MODULES = ("core", "robot", "validate", "export")
+COMMAND_MODULES = ("core", "robot", "validate", "export", "sweep")
 
 
 def _register_all() -> None:
