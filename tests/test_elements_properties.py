@@ -16,7 +16,7 @@ settings.register_profile("elements", max_examples=60, deadline=None,
                           suppress_health_check=[HealthCheck.too_slow])
 settings.load_profile("elements")
 
-fl = lambda lo, hi: st.floats(lo, hi, allow_nan=False, allow_infinity=False)  # noqa: E731
+fl = lambda lo, hi: st.floats(lo, hi, allow_nan=False, allow_infinity=False, allow_subnormal=False)  # noqa: E731
 
 props = st.fixed_dictionaries({
     "L": fl(0.05, 5.0), "E": fl(1e10, 4e11), "G": fl(1e10, 2e11), "rho": fl(1e3, 2e4),
@@ -75,16 +75,20 @@ def test_symmetric_psd_six_rigid_modes_and_positive_mass(kind, p, rotary):
     res = np.abs(K @ R.T).max(axis=0) / (np.abs(K).max() * np.abs(R).max(axis=1))
     assert res.max() < 1e-13
     # M positive definite: Cholesky succeeds, and the smallest eigenvalue of the scaled mass
-    # is bounded away from zero. Without rotary inertia the scaled EB and curvature-18 masses
-    # do not depend on the properties at all (min eigenvalue 0.0389 and 0.00132; rotary
-    # inertia only raises it). The Timoshenko mass without rotary inertia tends to a
-    # singular one as phi -> infinity (the motion theta1 = theta2 loses its kinetic energy):
-    # its min scaled eigenvalue is 0.0389 at phi = 0 and -> (3/35) / (1 + phi)^2.
+    # is bounded away from zero by what the physics allows. Measured over wide scans:
+    # min >= c / ((1 + s) (1 + phi)^2) with c = 0.0389 (EB, Timoshenko) and 0.00132
+    # (curvature-18), s = max(I) / (A L^2) when rotary inertia is on (0 otherwise), phi the
+    # Timoshenko shear parameter (0 for the others). Why: without rotary inertia the scaled
+    # EB and curvature-18 masses do not depend on the properties at all; as s -> infinity the
+    # mass tends to its rotary part, singular for translation; as phi -> infinity the
+    # Timoshenko mass loses the kinetic energy of the motion theta1 = theta2.
     np.linalg.cholesky(M)
-    floor = {"euler-bernoulli": 0.03, "curvature-18": 1e-3}.get(kind)
-    if floor is None:
-        phi = 12 * p["E"] * np.array([p["Iz"] / p["ky"], p["Iy"] / p["kz"]]) / (p["G"] * p["A"] * p["L"] ** 2)
-        floor = 0.03 / (1 + phi.max()) ** 2
+    s = max(p["Iy"], p["Iz"]) / (p["A"] * p["L"] ** 2) if rotary else 0.0
+    phi = 0.0
+    if kind == "timoshenko":
+        phi = 12 * p["E"] * max(p["Iz"] / p["ky"], p["Iy"] / p["kz"]) / (p["G"] * p["A"] * p["L"] ** 2)
+    c = {"euler-bernoulli": 0.03, "curvature-18": 1e-3, "timoshenko": 0.03}[kind]
+    floor = c / ((1 + s) * (1 + phi) ** 2)
     assert np.linalg.eigvalsh(_scaled(M)).min() > floor
 
 
@@ -116,13 +120,16 @@ def test_rotated_cantilever_gives_the_same_deflection(kind, p, seed):
     dg = np.zeros(n)
     dg[free] = np.linalg.solve(Kg[np.ix_(free, free)], fg[free])
     back = rotate_vector(dg, R, inverse=True)
-    # Forward-error bound of a backward-stable solve: ||error|| <= n kappa(K_ff) eps ||d||.
-    # (Random sections make kappa large, e.g. Iy/Iz = 1e-5; a wrong transformation errs by
-    # O(||d||) regardless.)
-    kappa = np.linalg.cond(K[np.ix_(free, free)])
-    bound = n * kappa * np.finfo(float).eps * np.linalg.norm(d)
-    assert np.linalg.norm(back - d) <= bound, (np.linalg.norm(back - d), bound)
-    assert bound < 0.1 * np.linalg.norm(d)  # the bound is informative for these properties
+    # Forward-error bound of a backward-stable solve, in variables scaled by one factor per
+    # 3-block (translations, rotations, curvatures have different units; a scalar per block
+    # commutes with the rotation, so both frames share the scaled condition number):
+    # ||D^-1 error|| <= n kappa(D K D) eps ||D^-1 d||. A wrong transformation errs by O(1).
+    D = np.repeat(1 / np.sqrt(np.diag(K).reshape(-1, 3).mean(axis=1)), 3)
+    kappa = np.linalg.cond((K * np.outer(D, D))[np.ix_(free, free)])
+    bound = n * kappa * np.finfo(float).eps
+    err = np.linalg.norm((back - d) / D) / np.linalg.norm(d / D)
+    assert err <= bound, (err, bound)
+    assert bound < 1e-3  # the bound is informative for these properties
     # and the rotated matrix is the same operator: Kg (T^T d) = T^T (K d)
     np.testing.assert_allclose(Kg @ rotate_vector(d, R), rotate_vector(K @ d, R),
                                atol=1e-12 * np.abs(K).max() * np.abs(d).max())

@@ -19,7 +19,7 @@ settings.register_profile("elements", max_examples=60, deadline=None,
                           suppress_health_check=[HealthCheck.too_slow])
 settings.load_profile("elements")
 
-positive = lambda lo, hi: st.floats(lo, hi, allow_nan=False, allow_infinity=False)  # noqa: E731
+positive = lambda lo, hi: st.floats(lo, hi, allow_nan=False, allow_infinity=False, allow_subnormal=False)  # noqa: E731
 
 # Random but physical-ish properties, SI. Sections are drawn property by property (not from
 # a shape) so that no accidental relation between A, Iy, Iz, J hides a swapped symbol.

@@ -9,6 +9,7 @@ used because a lambdified matrix does not broadcast its constant entries.
 from __future__ import annotations
 
 import sympy as sp
+from sympy.printing.precedence import PRECEDENCE
 from sympy.printing.pycode import PythonCodePrinter
 
 from .elements import ElementForms
@@ -31,10 +32,27 @@ tests/test_generated.py fails when this file is stale.
 
 
 class _Printer(PythonCodePrinter):
-    """Plain Python arithmetic; rationals as float divisions (13/35 -> 13/35)."""
+    """Plain Python arithmetic with only + - * / (integer powers become products).
+
+    Every operation is then correctly rounded IEEE arithmetic, so a Python float and a numpy
+    array argument give bitwise identical entries on every machine (pow() may differ by an
+    ulp between libm and numpy's SIMD loops); rationals print as float divisions (13/35).
+    """
 
     def _print_Rational(self, expr):
         return f"{expr.p}/{expr.q}"
+
+    def _print_Pow(self, expr, rational=False):
+        base, exp = expr.as_base_exp()
+        if exp.is_Integer and 1 <= abs(int(exp)) <= 8:
+            # atoms stay bare, sums and products get parentheses; the whole power is always
+            # parenthesized because the Mul printer treats a Pow as binding tighter than "/"
+            b = self.parenthesize(base, PRECEDENCE["Pow"])
+            prod = "*".join([b] * abs(int(exp)))
+            if exp < 0:
+                return f"(1/{prod})" if exp == -1 else f"(1/({prod}))"
+            return f"({prod})"
+        return super()._print_Pow(expr, rational=rational)
 
 
 _printer = _Printer({"fully_qualified_modules": False})

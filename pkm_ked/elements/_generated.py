@@ -28,13 +28,13 @@ __all__ = [
 
 def k_euler_bernoulli(L, E, G, A, Iy, Iz, J, out):
     """euler-bernoulli element stiffness into out (..., 12, 12), element frame, N/m and N*m/rad."""
-    t0 = 1/L
+    t0 = (1/L)
     t1 = E*t0
     t2 = A*t1
     t3 = E*Iz
-    t4 = 12/L**3
+    t4 = 12/(L*L*L)
     t5 = t3*t4
-    t6 = 6/L**2
+    t6 = 6/(L*L)
     t7 = t3*t6
     t8 = E*Iy
     t9 = t4*t8
@@ -81,7 +81,7 @@ def m_euler_bernoulli(L, rho, A, Ip, Iy_r, Iz_r, out):
     t1 = A*t0
     t2 = (1/3)*t1
     t3 = 42*Iz_r
-    t4 = A*L**2
+    t4 = A*(L*L)
     t5 = 13*t4
     t6 = rho/L
     t7 = (1/35)*t6
@@ -140,7 +140,7 @@ def f_euler_bernoulli(L, qx, qy, qz, out):
     t1 = qx*t0
     t2 = qy*t0
     t3 = qz*t0
-    t4 = (1/12)*L**2
+    t4 = (1/12)*(L*L)
     t5 = qz*t4
     t6 = qy*t4
     out[..., 0] = t1
@@ -158,14 +158,14 @@ def f_euler_bernoulli(L, qx, qy, qz, out):
 
 def k_timoshenko(L, E, G, A, Iy, Iz, J, phi_y, phi_z, out):
     """timoshenko element stiffness into out (..., 12, 12), element frame, N/m and N*m/rad."""
-    t0 = 1/L
+    t0 = (1/L)
     t1 = E*t0
     t2 = A*t1
     t3 = Iz/(phi_y + 1)
     t4 = E*t3
-    t5 = 12/L**3
+    t5 = 12/(L*L*L)
     t6 = t4*t5
-    t7 = 6/L**2
+    t7 = 6/(L*L)
     t8 = t4*t7
     t9 = Iy/(phi_z + 1)
     t10 = E*t9
@@ -213,12 +213,12 @@ def m_timoshenko(L, rho, A, Ip, Iy_r, Iz_r, phi_y, phi_z, out):
     t1 = A*t0
     t2 = (1/3)*t1
     t3 = 252*Iz_r
-    t4 = A*L**2
+    t4 = A*(L*L)
     t5 = 78*t4
     t6 = phi_y*t4
-    t7 = phi_y**2
+    t7 = (phi_y*phi_y)
     t8 = t4*t7
-    t9 = (phi_y + 1)**(-2)
+    t9 = (1/((phi_y + 1)*(phi_y + 1)))
     t10 = (1/210)*rho/L
     t11 = t10*t9
     t12 = t11*(t3 + t5 + 147*t6 + 70*t8)
@@ -236,9 +236,9 @@ def m_timoshenko(L, rho, A, Ip, Iy_r, Iz_r, phi_y, phi_z, out):
     t24 = t19*(-t13 + t15 + t22 + t23)
     t25 = 252*Iy_r
     t26 = phi_z*t4
-    t27 = phi_z**2
+    t27 = (phi_z*phi_z)
     t28 = t27*t4
-    t29 = (phi_z + 1)**(-2)
+    t29 = (1/((phi_z + 1)*(phi_z + 1)))
     t30 = t10*t29
     t31 = t30*(t25 + 147*t26 + 70*t28 + t5)
     t32 = 84*Iy_r
@@ -297,7 +297,7 @@ def f_timoshenko(L, qx, qy, qz, out):
     t1 = qx*t0
     t2 = qy*t0
     t3 = qz*t0
-    t4 = (1/12)*L**2
+    t4 = (1/12)*(L*L)
     t5 = qz*t4
     t6 = qy*t4
     out[..., 0] = t1
@@ -315,13 +315,13 @@ def f_timoshenko(L, qx, qy, qz, out):
 
 def k_curvature_18(L, E, G, A, Iy, Iz, J, out):
     """curvature-18 element stiffness into out (..., 18, 18), element frame, N/m and N*m/rad."""
-    t0 = 1/L
+    t0 = (1/L)
     t1 = E*t0
     t2 = A*t1
     t3 = E*Iz
-    t4 = (120/7)/L**3
+    t4 = (120/7)/(L*L*L)
     t5 = t3*t4
-    t6 = (60/7)/L**2
+    t6 = (60/7)/(L*L)
     t7 = t3*t6
     t8 = (3/7)*t1
     t9 = Iz*t8
@@ -415,7 +415,7 @@ def m_curvature_18(L, rho, A, Ip, Iy_r, Iz_r, out):
     t1 = A*t0
     t2 = (1/3)*t1
     t3 = 660*Iz_r
-    t4 = L**2
+    t4 = (L*L)
     t5 = A*t4
     t6 = 181*t5
     t7 = rho/L
@@ -463,7 +463,7 @@ def m_curvature_18(L, rho, A, Ip, Iy_r, Iz_r, out):
     t49 = t39*(t38 + t48)
     t50 = t42*(308*Iz_r + t41)
     t51 = t46*(t17 + t38)
-    t52 = L**3*rho
+    t52 = (L*L*L)*rho
     t53 = Ip*t52
     t54 = (1/105)*t53
     t55 = 44*Iy_r
@@ -537,10 +537,10 @@ def f_curvature_18(L, qx, qy, qz, out):
     t1 = qx*t0
     t2 = qy*t0
     t3 = qz*t0
-    t4 = (1/10)*L**2
+    t4 = (1/10)*(L*L)
     t5 = qz*t4
     t6 = qy*t4
-    t7 = (1/120)*L**3
+    t7 = (1/120)*(L*L*L)
     t8 = -qz*t7
     t9 = qy*t7
     out[..., 0] = t1

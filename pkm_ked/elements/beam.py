@@ -49,7 +49,7 @@ and transforms like a vector under a change of frame, so :func:`rotate` treats e
 
 from __future__ import annotations
 
-import numbers
+import math
 
 import numpy as np
 
@@ -107,8 +107,14 @@ def dof_labels(kind: str) -> tuple[str, ...]:
     return tuple(f"{n}{node}" for node in (1, 2) for n in names)
 
 
-def _as_property(name: str, value, *, allow_zero: bool = False) -> np.ndarray:
-    """A float array of finite, positive (or non-negative) values; scalars become 0-d."""
+def _as_property(name: str, value, *, allow_zero: bool = False) -> np.ndarray | float:
+    """Finite, positive (or non-negative) values: a Python float for a scalar (the generated
+    code is then plain float arithmetic, bitwise equal to the array path because it uses
+    only + - * /), else a float array."""
+    if type(value) is float or type(value) is int:
+        v = float(value)
+        if math.isfinite(v) and (v >= 0.0 if allow_zero else v > 0.0):
+            return v
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
@@ -116,6 +122,8 @@ def _as_property(name: str, value, *, allow_zero: bool = False) -> np.ndarray:
                          path=f"element.{name}", expected="float or array of floats",
                          got=repr(value)) from None
     bad = ~np.isfinite(arr) | ((arr < 0) if allow_zero else (arr <= 0))
+    if not bad.any() and arr.ndim == 0:
+        return float(arr)
     if np.any(bad):
         first = arr[bad].ravel()[0] if arr.ndim else arr
         raise ModelError(f"beam property {name} out of range", path=f"element.{name}",
@@ -125,22 +133,28 @@ def _as_property(name: str, value, *, allow_zero: bool = False) -> np.ndarray:
     return arr
 
 
-def _broadcast(named: dict[str, np.ndarray]) -> tuple[int, ...]:
+def _broadcast(named: dict) -> tuple[int, ...]:
+    shapes = [np.shape(a) for a in named.values() if not isinstance(a, float)]
+    if not shapes:
+        return ()
     try:
-        return np.broadcast_shapes(*(a.shape for a in named.values()))
+        return np.broadcast_shapes(*shapes)
     except ValueError:
         raise ModelError("beam property arrays do not broadcast to one batch shape",
                          path="element", expected="arrays of one common shape (n,) or scalars",
-                         got=", ".join(f"{k}{v.shape}" for k, v in named.items() if v.ndim)) from None
+                         got=", ".join(f"{k}{np.shape(v)}" for k, v in named.items() if np.ndim(v))) from None
 
 
 def shear_parameters(L, E, G, A, Iy, Iz, kappa_y, kappa_z) -> tuple[np.ndarray, np.ndarray]:
     """Timoshenko shear parameters phi_y = 12 E Iz/(kappa_y G A L^2), phi_z = 12 E Iy/(kappa_z G A L^2).
 
     Dimensionless; phi_y governs bending in the x-y plane (deflection v), phi_z in x-z."""
-    L, E, G, A, Iy, Iz = (np.asarray(a, dtype=float) for a in (L, E, G, A, Iy, Iz))
-    base = 12.0 * E / (G * A * L**2)
-    return base * Iz / np.asarray(kappa_y, dtype=float), base * Iy / np.asarray(kappa_z, dtype=float)
+    L, E, G, A, Iy, Iz, kappa_y, kappa_z = (
+        a if isinstance(a, float) else np.asarray(a, dtype=float)
+        for a in (L, E, G, A, Iy, Iz, kappa_y, kappa_z))
+    # only * and /: the same bits for floats and arrays (see _generated's printer)
+    base = 12.0 * E / (G * A * (L * L))
+    return base * Iz / kappa_y, base * Iy / kappa_z
 
 
 def beam_matrices_from_properties(kind: str, L, E, G, rho, A, Iy, Iz, J, Ip, ky=5.0 / 6.0,
@@ -204,9 +218,9 @@ def _check_length(length) -> np.ndarray:
         raise ModelError("element length must be a number in metres", path="element.length",
                          expected="float > 0 m or array (n,) of them", got=repr(length))
     L = _as_property("length", length)
-    if L.ndim > 1:
+    if np.ndim(L) > 1:
         raise ModelError("element lengths must be a float or a 1-D array", path="element.length",
-                         expected="float or array of shape (n,)", got=f"array of shape {L.shape}",
+                         expected="float or array of shape (n,)", got=f"array of shape {np.shape(L)}",
                          hint="flatten the batch; per-element sections go through beam_matrices_from_properties")
     return L
 
@@ -230,10 +244,10 @@ def distributed_load(kind: str, length, q_local) -> np.ndarray:
                          expected="array of shape (3,) or (m, 3), finite",
                          got=repr(q_local) if q is None else f"array of shape {q.shape}")
     try:
-        shape = np.broadcast_shapes(L.shape, q.shape[:-1])
+        shape = np.broadcast_shapes(np.shape(L), q.shape[:-1])
     except ValueError:
         raise ModelError("line loads and lengths do not broadcast", path="element.q_local",
-                         expected=f"q_local of shape (3,) or {L.shape + (3,)}",
+                         expected=f"q_local of shape (3,) or {np.shape(L) + (3,)}",
                          got=f"array of shape {q.shape}") from None
     out = np.zeros(shape + (n_dofs(kind),))
     _FUNCS[kind][2](L, q[..., 0], q[..., 1], q[..., 2], out)
