@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import typer
 
 from . import friendly
@@ -26,9 +28,21 @@ def register(app: typer.Typer) -> None:
 
     @app.command()
     @friendly
-    def demo():
-        """The main job on the bundled robots (what `make demo` runs)."""
+    def demo(
+        root: Path = typer.Option(Path("."), help="repository root (reports go to validation/, pictures to docs/images/)"),
+    ):
+        """The main job on the bundled robots (what `make demo` runs): element verification,
+        the validation reports against both papers, and the README pictures."""
+        from ..render import render_readme_images
+        from ..validation.report import run_cases
         from ..verification import element_verification, format_verification_table
 
-        typer.echo("Beam-element verification (cantilever, closed forms)")
+        typer.echo("== Beam-element verification (cantilever, closed forms)")
         typer.echo(format_verification_table(element_verification()))
+        typer.echo("\n== Validation against the papers (validation/*/REPORT.md)")
+        for line in run_cases(("sprint-z3", "polishing-5dof"), json_path=root / "validation" / "summary.json",
+                              out_dir=None, figures=True, progress=lambda msg: typer.echo(msg, err=True)):
+            typer.echo(line)
+        typer.echo("\n== Pictures of the bundled robots (docs/images/)")
+        for info in render_readme_images(root / "docs" / "images", root=root.resolve()):
+            typer.echo(f"wrote {info.path}: {info.caption}")

@@ -1,0 +1,22 @@
+"""The README's Python examples run as written (documentation that runs)."""
+
+from __future__ import annotations
+
+import os
+import re
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+BLOCKS = re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), flags=re.S)
+
+
+def test_readme_has_examples():
+    assert len(BLOCKS) >= 2
+
+
+@pytest.mark.parametrize("index", range(len(BLOCKS)))
+def test_readme_example_runs(index, monkeypatch, capsys):
+    monkeypatch.chdir(ROOT)
+    exec(compile(BLOCKS[index], f"README.md[python block {index}]", "exec"), {})
