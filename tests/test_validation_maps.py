@@ -68,6 +68,15 @@ def test_zero_components(maps):
                            atol=1e-8 * scale)
 
 
+def test_sweep_equals_single_pose_solves(robot):
+    kw = dict(thetas_deg=[0.0, 40.0], psis_deg=np.arange(0.0, 360.0, 60.0))
+    a = reaction_maps(robot, method="sweep", **kw)
+    b = reaction_maps(robot, method="loop", **kw)
+    for name in ("limb1", "limb2", "limb3"):
+        for comp in ("S_force", "R_force", "R_moment"):
+            assert np.allclose(a[name][comp], b[name][comp], atol=1e-7), (name, comp)
+
+
 def test_three_fold_relation(robot):
     out = threefold_check(robot, ((10.0, 0.0), (25.0, 75.0), (40.0, 200.0)))
     assert out["max_diff"] < 1e-9 * out["scale"]

@@ -272,8 +272,9 @@ def write_sprint_z3_report(result, out_dir: Path) -> Path:
                 f"Working plane p_z = {mp['grid']['p_z_m'] * 1e3:g} mm, θ = {fmt(mp['grid']['theta_deg'][0])}…"
                 f"{fmt(mp['grid']['theta_deg'][-1])}° (step {fmt(mp['grid']['theta_deg'][1] - mp['grid']['theta_deg'][0])}°), "
                 f"ψ = 0…360° (step {fmt(mp['grid']['psi_deg'][1] - mp['grid']['psi_deg'][0])}°); "
-                f"{mp['unreachable']} unreachable poses; largest platform equilibrium residual "
-                f"{fmt(mp['max_equilibrium_residual_N'])} N. Frame: {mp['frame']} — the paper's Fig. 10 calls "
+                f"{mp['unreachable']} unreachable poses; computed by `pk.sweep` (batched), which agrees with "
+                f"single-pose `solve_static` at sample poses to {fmt(mp['sweep_vs_single_pose_max_diff'])} N. "
+                f"Frame: {mp['frame']} — the paper's Fig. 10 calls "
                 "x the revolute joint's free axis, i.e. u. Gravity along +x, CoM at B (the stated file; these "
                 "are blind predictions — the paper's copy withholds the ranges of f_B1x and f_B1z).",
                 "",

@@ -35,7 +35,7 @@ from .status import REPRODUCTION, Entry, Status, Tolerance
 
 __all__ = ["ROOT", "HOME", "run_sprint_z3", "SprintZ3Result", "choose_signs", "paper_reading",
            "symmetry_operators", "stiffness_symmetry", "reaction_maps", "map_symmetry_errors",
-           "threefold_check", "map_smoothness", "plot_maps",
+           "threefold_check", "map_smoothness", "plot_maps", "sweep_vs_loop",
            "determinacy_check", "kinematics_crosscheck", "MAP_COMPONENTS"]
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -174,25 +174,62 @@ def determinacy_check(robot, pose, factors=(0.1, 10.0)) -> dict:
 # --------------------------------------------------------------------------- maps
 
 
+def _limb_frame_springs(robot, pose) -> bool:
+    """Whether each limb's S and R spring frames are its limb frame at ``pose`` (then the
+    sweep's joint-frame reactions are limb-frame components)."""
+    for limb in pose.limbs:
+        for j in ("R", "S"):
+            Rs = np.asarray(pose.joint(f"{limb.name}.{j}").R_base_spring)
+            if np.abs(Rs - limb.R_base_limb).max() > 1e-9:
+                return False
+    return True
+
+
 def reaction_maps(robot, *, thetas_deg=None, psis_deg=None, p_z: float = 0.875,
-                  limbs=("limb1", "limb2", "limb3"), signs=(1, 1), progress=None) -> dict:
+                  limbs=("limb1", "limb2", "limb3"), signs=(1, 1), method: str = "sweep",
+                  progress=None) -> dict:
     """Joint reactions over the working plane at ``p_z``: for each limb, the S force and the R
-    force and moment in the limb frame (u, v, w), on the limb body, from the solver.
+    force and moment in the limb frame (u, v, w; u and w times ``signs``), on the limb body.
 
-    Returns ``{"theta_deg", "psi_deg", limb: {"S_force", "R_force", "R_moment"}}`` with arrays
-    (n_theta, n_psi, 3) and ``"status"`` (n_theta, n_psi) (0 ok, 1 unreachable).
+    ``method="sweep"``: :func:`pkm_ked.solvers.sweep.sweep` (batched; its joint-frame
+    reactions are limb-frame components because both spring frames are the limb frame, which
+    is checked at the grid's corners); ``"loop"``: :func:`solve_static` pose by pose (the
+    reference). Returns ``{"theta_deg", "psi_deg", "p_z", "status", "residual", limb:
+    {"S_force", "R_force", "R_moment"}}``, arrays (n_theta, n_psi, 3) and (n_theta, n_psi)
+    (status 0 ok, else unreachable or singular; NaN outputs there).
     """
-    from ..errors import PkmKedError
-    from ..solvers.static import solve_static
-
     thetas = np.arange(0.0, 40.0 + 1e-9, 5.0) if thetas_deg is None else np.asarray(thetas_deg, float)
     psis = np.arange(0.0, 360.0, 15.0) if psis_deg is None else np.asarray(psis_deg, float)
     shape = (thetas.size, psis.size, 3)
-    out = {"theta_deg": thetas, "psi_deg": psis, "p_z": p_z,
-           "status": np.zeros(shape[:2], dtype=int), "residual": np.zeros(shape[:2])}
+    out = {"theta_deg": thetas, "psi_deg": psis, "p_z": p_z, "method": method,
+           "status": np.zeros(shape[:2], dtype=int), "residual": np.full(shape[:2], np.nan)}
     for name in limbs:
         out[name] = {k: np.full(shape, np.nan) for k in ("S_force", "R_force", "R_moment")}
+    su, sw = signs
+    sgn = np.array([su, su * sw, sw], dtype=float)
     t0 = time.time()
+    if method == "sweep":
+        from ..solvers.sweep import sweep
+
+        for th, ps in ((thetas[-1], psis[0]), (thetas[-1], psis[psis.size // 3]), (thetas[0], psis[0])):
+            if not _limb_frame_springs(robot, robot.pose(psi=math.radians(ps), theta=math.radians(th), p_z=p_z)):
+                raise ValueError("the S and R spring frames are not the limb frame: use method='loop'")
+        ds = sweep(robot, {"theta": np.radians(thetas), "psi": np.radians(psis)}, {"p_z": p_z},
+                   outputs=("reactions",))
+        out["status"] = np.asarray(ds["status"].values, dtype=int)
+        rj = ds["reaction_joint"]
+        for name in limbs:
+            S = rj.sel(joint=f"{name}.S").values  # on the platform, limb frame
+            R = rj.sel(joint=f"{name}.R").values  # on the limb body, limb frame
+            out[name]["S_force"] = -S[..., :3] * sgn
+            out[name]["R_force"] = R[..., :3] * sgn
+            out[name]["R_moment"] = R[..., 3:] * sgn
+        if progress:
+            progress(f"  maps: {thetas.size * psis.size} poses by pk.sweep ({time.time() - t0:.1f} s)")
+        return out
+    from ..errors import PkmKedError
+    from ..solvers.static import solve_static
+
     for i, th in enumerate(thetas):
         for j, ps in enumerate(psis):
             try:
@@ -212,6 +249,28 @@ def reaction_maps(robot, *, thetas_deg=None, psis_deg=None, p_z: float = 0.875,
         if progress:
             progress(f"  maps: theta = {th:g} deg done ({time.time() - t0:.1f} s)")
     return out
+
+
+def sweep_vs_loop(robot, maps: dict, picks=((-1, 1), (-1, 7), (3, 16), (5, 22)), signs=(1, 1)) -> float:
+    """Largest difference (N or N*m) between the sweep's maps and single-pose solves at a few
+    grid points (index pairs into (theta, psi))."""
+    from ..solvers.static import solve_static
+
+    worst = 0.0
+    for i, j in picks:
+        i = i % maps["theta_deg"].size
+        j = j % maps["psi_deg"].size
+        pose = robot.pose(psi=math.radians(maps["psi_deg"][j]), theta=math.radians(maps["theta_deg"][i]),
+                          p_z=maps["p_z"])
+        res = solve_static(robot, pose)
+        S = paper_reading(res.reactions, pose, "S", signs)
+        R = paper_reading(res.reactions, pose, "R", signs)
+        for name in ("limb1", "limb2", "limb3"):
+            k = int(name[-1]) - 1
+            worst = max(worst, float(np.abs(maps[name]["S_force"][i, j] - S[k, :3]).max()),
+                        float(np.abs(maps[name]["R_force"][i, j] - R[k, :3]).max()),
+                        float(np.abs(maps[name]["R_moment"][i, j] - R[k, 3:]).max()))
+    return worst
 
 
 def map_symmetry_errors(maps: dict) -> dict:
@@ -283,7 +342,7 @@ def map_smoothness(maps: dict) -> float:
     return worst
 
 
-def plot_maps(maps: dict, out_dir: Path, model_name: str) -> list[Path]:
+def plot_maps(maps: dict, out_dir: Path, model_name: str, signs=(1, 1)) -> list[Path]:
     """Fig. 9 and Fig. 10 analogues (polar: angle psi, radius theta), PNG, matplotlib Agg."""
     import matplotlib
 
@@ -318,7 +377,8 @@ def plot_maps(maps: dict, out_dir: Path, model_name: str) -> list[Path]:
             ax.tick_params(labelsize=7)
             fig.colorbar(m, ax=ax, shrink=0.75, pad=0.12, label=unit)
         fig.suptitle(f"{title}: prediction of {model_name} at p_z = {maps['p_z'] * 1e3:g} mm\n"
-                     "angle: precession psi; radius: nutation theta (deg); limb frame u, v, w; on the limb body",
+                     f"angle: precession psi; radius: nutation theta (deg); limb frame u, v, w with signs of (u, w) = "
+                     f"{tuple(int(x) for x in signs)}; on the limb body",
                      fontsize=10)
         fig.tight_layout()
         path = out_dir / fname
@@ -589,8 +649,9 @@ def run_sprint_z3(*, out_dir: Path | None = None, figures: bool = True, maps: bo
     figs = []
     if maps:
         t0 = time.time()
-        grid = map_grid or {}
+        grid = map_grid or {"thetas_deg": np.arange(0.0, 40.0 + 1e-9, 2.5), "psis_deg": np.arange(0.0, 360.0, 5.0)}
         mp = reaction_maps(robot, progress=say, signs=signs, **grid)
+        vs_loop = sweep_vs_loop(robot, mp, signs=signs) if mp["method"] == "sweep" else 0.0
         timings["maps"] = time.time() - t0
         symm = map_symmetry_errors(mp)
         symm["three_fold"] = threefold_check(robot, ((0.0, 0.0), (20.0, 35.0), (40.0, 110.0), (30.0, 260.0)),
@@ -606,11 +667,12 @@ def run_sprint_z3(*, out_dir: Path | None = None, figures: bool = True, maps: bo
                           "argmax_theta_psi_deg": [float(mp["theta_deg"][i_max[0]]), float(mp["psi_deg"][i_max[1]])]}
         sections["maps"] = {"grid": {"theta_deg": mp["theta_deg"].tolist(), "psi_deg": mp["psi_deg"].tolist(),
                                      "p_z_m": mp["p_z"]},
-                            "unreachable": int(mp["status"].sum()),
-                            "max_equilibrium_residual_N": float(np.nanmax(mp["residual"])),
+                            "unreachable": int((mp["status"] != 0).sum()),
+                            "method": mp["method"], "sweep_vs_single_pose_max_diff": vs_loop,
                             "extremes": ext, "symmetry": symm, "smoothness": map_smoothness(mp),
                             "frame": "limb frame of limb 1 (x = u_1 along the revolute axis, y = v_1, z = w_1 "
-                                     "along the limb body), reactions on the limb body",
+                                     f"along the limb body; signs of (u, w) = {tuple(signs)} as for the tables), "
+                                     "reactions on the limb body",
                             "model": str(robot_file.relative_to(ROOT)) if robot_file.is_relative_to(ROOT) else str(robot_file)}
         sections["_maps"] = mp
         mom = mp["limb1"]["R_moment"]
@@ -638,7 +700,8 @@ def run_sprint_z3(*, out_dir: Path | None = None, figures: bool = True, maps: bo
                                        "tolerance": f"<= 1e-6 x max |f| = {1e-6 * f_scale:.3g}",
                                        "per_component": symm}))
         if figures:
-            figs = plot_maps(mp, out_dir, str(robot_file.relative_to(ROOT)) if robot_file.is_relative_to(ROOT) else robot_file.name)
+            figs = plot_maps(mp, out_dir, str(robot_file.relative_to(ROOT)) if robot_file.is_relative_to(ROOT)
+                             else robot_file.name, signs=signs)
         say(f"sprint-z3: maps done ({timings['maps']:.1f} s)")
     timings["total"] = time.time() - t_start
     return SprintZ3Result(entries=entries, sections=sections, figures=figs, timings=timings)
