@@ -158,7 +158,7 @@ class BatchPoses:
     order); ``coords`` (N, 6) all six (PoseSpec.names order); ``x`` (N, n_x) the solver's
     unknowns; ``p_platform`` (N, 3), ``R_platform`` (N, 3, 3), ``p_ref`` (N, 3);
     ``reached`` (N,) bool; ``residual`` (N,) max closure residual; ``rcond`` (N,)
-    sigma_min/sigma_max of the closure Jacobian w.r.t. x; ``limbs`` per limb
+    1/(|J|_F |J^-1|_F) of the closure Jacobian J w.r.t. x (an estimate of sigma_min/sigma_max); ``limbs`` per limb
     :class:`BatchLimb` (rows of unreached poses hold the last iterate)."""
 
     spec: RobotSpec
@@ -339,10 +339,12 @@ def _dependent_guess(spec: RobotSpec, ind: np.ndarray) -> np.ndarray:
 # -------------------------------------------------------------------------------- Newton
 
 def _newton(spec: RobotSpec, ind: np.ndarray, x: np.ndarray, iters: int):
-    """Batched Newton with backtracking; returns (x, max |F|)."""
+    """Batched Newton: full steps, halved (up to 6 times) for the poses whose residual grew;
+    a pose stops when converged or when no step reduces its residual. Returns (x, max |F|)."""
     F, J, _, _ = _evaluate(spec, ind, x, jac=True)
     f = np.max(np.abs(F), axis=1)
-    active = np.isfinite(f) & (f > 1e-3 * _tol.closure_position_m)
+    tol = 1e-3 * _tol.closure_position_m
+    active = np.isfinite(f) & (f > tol)
     for _ in range(iters):
         idx = np.flatnonzero(active)
         if idx.size == 0:
@@ -351,36 +353,22 @@ def _newton(spec: RobotSpec, ind: np.ndarray, x: np.ndarray, iters: int):
             dx = np.linalg.solve(J[idx], F[idx][..., None])[..., 0]
         except np.linalg.LinAlgError:
             dx = np.stack([np.linalg.lstsq(J[i], F[i], rcond=None)[0] for i in idx])
-        step = np.ones(idx.size)
-        xi = x[idx]
-        fi = f[idx]
-        done = np.zeros(idx.size, bool)
-        x_new = xi.copy()
-        F_new = np.empty((idx.size, spec.n_res))
-        for _ls in range(6):
-            todo = ~done
-            t_idx = np.flatnonzero(todo)
-            xt = xi[t_idx] - step[t_idx, None] * dx[t_idx]
-            Ft, _, _, _ = _evaluate(spec, ind[idx[t_idx]], xt, jac=False)
+        step = 1.0
+        todo = idx
+        d_todo = dx
+        for _halving in range(7):
+            xt = x[todo] - step * d_todo
+            Ft, Jt, _, _ = _evaluate(spec, ind[todo], xt, jac=True)
             ft = np.max(np.abs(Ft), axis=1)
-            good = np.isfinite(ft) & (ft < fi[t_idx])
-            g_idx = t_idx[good]
-            x_new[g_idx] = xt[good]
-            F_new[g_idx] = Ft[good]
-            done[g_idx] = True
-            step[t_idx[~good]] *= 0.5
-            if done.all():
+            good = np.isfinite(ft) & (ft < f[todo])
+            g = todo[good]
+            x[g], F[g], J[g], f[g] = xt[good], Ft[good], Jt[good], ft[good]
+            todo, d_todo = todo[~good], d_todo[~good]
+            if todo.size == 0:
                 break
-        moved = done
-        x[idx[moved]] = x_new[moved]
-        stalled = idx[~moved]
-        active[stalled] = False
-        mi = idx[moved]
-        if mi.size:
-            Fm, Jm, _, _ = _evaluate(spec, ind[mi], x[mi], jac=True)
-            F[mi], J[mi] = Fm, Jm
-            f[mi] = np.max(np.abs(Fm), axis=1)
-            active[mi] = f[mi] > 1e-3 * _tol.closure_position_m
+            step *= 0.5
+        active[todo] = False  # no step reduced the residual: stalled
+        active &= f > tol
     return x, f
 
 
@@ -445,16 +433,34 @@ def solve_batch(robot, ind: np.ndarray, *, fallback: bool = True) -> BatchPoses:
     for i in np.flatnonzero(~reached):
         messages.setdefault(int(i), "pose out of reach: the loops do not close")
     F, J, frames, (p, R, c6) = _evaluate(spec, ind_safe, x, jac=True)
-    try:
-        s = np.linalg.svd(J, compute_uv=False)
-        rcond = np.where(s[:, 0] > 0, s[:, -1] / np.where(s[:, 0] > 0, s[:, 0], 1.0), 0.0)
-    except np.linalg.LinAlgError:  # pragma: no cover - non-finite rows of unreached poses
-        rcond = np.zeros(N)
+    rcond = _rcond_frobenius(J)
     limbs = [_limb_state(ls, fr, x[:, ls.x_offset:ls.x_offset + ls.n_vars], p, R)
              for ls, fr in zip(spec.limbs, frames)]
     p_ref = p + _mv(R, np.asarray(robot.platform.reference_point, float))
     return BatchPoses(spec=spec, ind=ind, coords=c6, x=x, p_platform=p, R_platform=R, p_ref=p_ref,
                       reached=reached, residual=f, rcond=rcond, limbs=limbs, messages=messages)
+
+
+def _rcond_frobenius(J: np.ndarray) -> np.ndarray:
+    """1 / (|J|_F |J^-1|_F) per pose (0 where singular or not finite): a cheap estimate of
+    sigma_min / sigma_max, smaller than it by at most the factor n (n = J's size)."""
+    N = J.shape[0]
+    out = np.zeros(N)
+    fin = np.all(np.isfinite(J), axis=(1, 2))
+    idx = np.flatnonzero(fin)
+    if idx.size == 0:
+        return out
+    Ji = J[idx]
+    try:
+        inv = np.linalg.inv(Ji)
+        out[idx] = 1.0 / (np.linalg.norm(Ji, axis=(1, 2)) * np.linalg.norm(inv, axis=(1, 2)))
+    except np.linalg.LinAlgError:
+        for k, i in enumerate(idx):
+            try:
+                out[i] = 1.0 / (np.linalg.norm(Ji[k]) * np.linalg.norm(np.linalg.inv(Ji[k])))
+            except np.linalg.LinAlgError:
+                out[i] = 0.0
+    return np.nan_to_num(out)
 
 
 # ---------------------------------------------------------------------------- joint/link state
