@@ -55,3 +55,23 @@ def test_dh_chain_at_zero():
     T = dh_chain(0.0, 0.0, d4=t2["d_4"], a6=t2["a_6"], d7=t2["d_7"])
     assert np.allclose(T[8][:3, 3], [0.228, 0.0, 0.452])
     assert np.allclose(T[8][:3, 2], [0.0, 0.0, 1.0])
+
+
+def test_cli_validate_writes_report_and_json(tmp_path):
+    import json
+
+    from typer.testing import CliRunner
+
+    from pkm_ked.cli import app
+
+    out = tmp_path / "rep"
+    js = tmp_path / "out.json"
+    r = CliRunner().invoke(app, ["validate", "polishing-5dof", "--out", str(out), "--json", str(js), "--no-figures"])
+    assert r.exit_code == 0, r.output
+    text = (out / "REPORT.md").read_text()
+    assert text.startswith("<!-- GENERATED") and "Do not edit" in text.splitlines()[0]
+    data = json.loads(js.read_text())
+    ids = {e["id"]: e for e in data["polishing-5dof"]["entries"]}
+    assert ids["polishing.F_gri"]["status"] == "reproduced"
+    bad = CliRunner().invoke(app, ["validate", "nonsense"])
+    assert bad.exit_code == 2

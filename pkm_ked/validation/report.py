@@ -344,19 +344,22 @@ def run_cases(cases, *, json_path: Path | None = None, out_dir: Path | None = No
     Returns summary lines."""
     say = progress or (lambda m: None)
     summary, payload = [], {}
+    cases = tuple(cases)
     for case in cases:
         t0 = time.time()
+        # one directory per case: several cases in one --out directory get subdirectories
+        sub = None if out_dir is None else (Path(out_dir) / case if len(cases) > 1 else Path(out_dir))
         if case == "sprint-z3":
             from .sprint_z3 import CASE_DIR, run_sprint_z3
 
-            d = Path(out_dir or CASE_DIR)
+            d = Path(sub or CASE_DIR)
             d.mkdir(parents=True, exist_ok=True)
             res = run_sprint_z3(out_dir=d, figures=figures, progress=say)
             path = write_sprint_z3_report(res, d)
         elif case == "polishing-5dof":
             from .polishing import CASE_DIR, run_polishing
 
-            d = Path(out_dir or CASE_DIR)
+            d = Path(sub or CASE_DIR)
             d.mkdir(parents=True, exist_ok=True)
             res = run_polishing(out_dir=d, figures=figures, progress=say)
             path = write_polishing_report(res, d)
