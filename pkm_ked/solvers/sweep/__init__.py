@@ -94,9 +94,22 @@ def sweep_arrays(robot, ind: np.ndarray, *, outputs=("displacement", "reactions"
                          invariance="auto" if method != "loop" else "never")
     per = max(row, (max(1, int(chunk_size)) // row) * row)
     chunks = [ind[k:k + per] for k in range(0, ind.shape[0], per)]
-    results = run_chunks(plan, chunks, method="loop" if method == "loop" else "batched",
-                         workers=workers, scheduler=scheduler, progress=progress)
-    return _merge(results), plan
+    offsets = np.concatenate([[0], np.cumsum([len(c) for c in chunks])])
+    out: dict = {}
+
+    def sink(k, res):  # write each chunk into the preallocated outputs and drop it
+        for key, val in res.items():
+            if key == "message":
+                out.setdefault("message", {}).update({int(offsets[k] + i): m for i, m in val.items()})
+                continue
+            if key not in out:
+                out[key] = np.empty((int(offsets[-1]),) + val.shape[1:], dtype=val.dtype)
+            out[key][offsets[k]:offsets[k + 1]] = val
+
+    run_chunks(plan, chunks, method="loop" if method == "loop" else "batched",
+               workers=workers, scheduler=scheduler, progress=progress, sink=sink)
+    out.setdefault("message", {})
+    return out, plan
 
 
 def sweep(robot, grid: Mapping, fixed: Mapping | None = None, *,

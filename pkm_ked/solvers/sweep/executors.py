@@ -37,20 +37,25 @@ def _limit_threads():  # pragma: no cover - runs in worker processes
 
 
 def run_chunks(plan, chunks: list, *, method: str = "batched", workers: int | None = None,
-               scheduler=None, progress=None) -> list:
-    """Results of every chunk (a list of (N_k, n_ind) arrays), in order."""
+               scheduler=None, progress=None, sink=None) -> list:
+    """Results of every chunk (a list of (N_k, n_ind) arrays), in order. With ``sink``
+    (``sink(k, result)``) each result is handed over as it arrives and not kept (the list
+    returned holds None): the memory of a long sweep stays that of its output."""
     total = int(sum(len(c) for c in chunks))
     done = 0
     results: list = [None] * len(chunks)
 
     def tick(k):
         nonlocal done
+        if sink is not None:
+            sink(k, results[k])
+            results[k] = None
         done += len(chunks[k])
         if progress is not None:
             progress(done, total)
 
     if scheduler is not None:
-        return _run_dask(plan, chunks, method, scheduler, tick)
+        return _run_dask(plan, chunks, method, scheduler, tick, results)
     if workers is not None and int(workers) > 1 and len(chunks) > 1:
         with ProcessPoolExecutor(max_workers=int(workers), initializer=_limit_threads) as ex:
             futs = {ex.submit(run_chunk, plan, c, method): k for k, c in enumerate(chunks)}
@@ -65,7 +70,7 @@ def run_chunks(plan, chunks: list, *, method: str = "batched", workers: int | No
     return results
 
 
-def _run_dask(plan, chunks, method, scheduler, tick) -> list:
+def _run_dask(plan, chunks, method, scheduler, tick, results) -> list:
     """``scheduler``: a ``dask.distributed.Client``, or an address ``"tcp://host:port"``."""
     try:
         from dask.distributed import Client, as_completed as dask_completed
@@ -81,7 +86,6 @@ def _run_dask(plan, chunks, method, scheduler, tick) -> list:
         futs = client.map(run_chunk, [plan_f] * len(chunks), chunks, [method] * len(chunks),
                           pure=False)
         index = {f.key: k for k, f in enumerate(futs)}
-        results: list = [None] * len(chunks)
         for fut in dask_completed(futs):
             k = index[fut.key]
             results[k] = fut.result()
