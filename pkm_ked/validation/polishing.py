@@ -266,11 +266,18 @@ def _plot(sections: dict, out_dir: Path) -> Path:
     ctx = sections["context_bands"]
     names = [c["quantity"].replace(" error", "") for c in ctx]
     vals = [abs(c["static_t0"]) for c in ctx]
+    floor = 1e-10
+    zero = [v < 1e-15 for v in vals]
+    vals = [floor if z else v for v, z in zip(vals, zero)]
     bands = [max(abs(c["band_min"]), abs(c["band_max"])) for c in ctx]
     x = np.arange(len(names))
     a1.bar(x - 0.2, vals, 0.4, label="|static deflection| at t = 0 (model)")
     a1.bar(x + 0.2, bands, 0.4, label="published dynamic band (half width)")
     a1.set_yscale("log")
+    a1.set_ylim(floor, 1e-3)
+    for xi, z in zip(x, zero):
+        if z:
+            a1.text(xi - 0.2, floor * 2, "0 (sym.)", rotation=90, fontsize=7, ha="center", va="bottom")
     a1.set_xticks(x, names, rotation=30, ha="right", fontsize=8)
     a1.set_ylabel("m or rad")
     a1.legend(fontsize=7)
