@@ -222,7 +222,7 @@ def test_unknown_kind_raises_model_error_with_expected_list(call):
 def test_bad_length_raises_model_error(length):
     with pytest.raises(ModelError) as err:
         beam_matrices("euler-bernoulli", length, sections.circle(0.01), Material(2e11, 0.3, 7800))
-    assert err.value.expected and err.value.got
+    assert err.value.expected and err.value.got and err.value.hint
 
 
 def test_bad_inputs_raise_model_error():

@@ -216,7 +216,8 @@ def beam_matrices(kind: str, length, section: Section, material: Material, *,
 def _check_length(length) -> np.ndarray:
     if isinstance(length, (str, bytes)) or isinstance(length, bool):
         raise ModelError("element length must be a number in metres", path="element.length",
-                         expected="float > 0 m or array (n,) of them", got=repr(length))
+                         expected="float > 0 m or array (n,) of them", got=repr(length),
+                         hint="pass a float such as 0.5, not a string")
     L = _as_property("length", length)
     if np.ndim(L) > 1:
         raise ModelError("element lengths must be a float or a 1-D array", path="element.length",
