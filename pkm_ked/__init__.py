@@ -15,6 +15,9 @@ from .topology import load_robot
 from .kinematics import solve_pose
 from .solvers.static import solve_static
 from .condense import cartesian_stiffness
+from .assembly import assemble
+from .solvers.modal import modes
+from .solvers.sweep import sweep
 
 __version__ = "0.1.0"
 
@@ -31,6 +34,9 @@ __all__ = [
     "solve_pose",
     "solve_static",
     "cartesian_stiffness",
+    "assemble",
+    "modes",
+    "sweep",
     "Tolerances",
     "tolerances",
 ]
