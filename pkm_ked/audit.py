@@ -419,7 +419,7 @@ class AuditResult:
         return max(vals) if vals else 0.0
 
     def format(self) -> str:
-        lines = [f"reading: " + ", ".join(f"{k}={v}" for k, v in self.reading.items()),
+        lines = ["reading: " + ", ".join(f"{k}={v}" for k, v in self.reading.items()),
                  f"load: {self.load.description}",
                  f"{'equation':<26} {'residual':>14} {'unit':<5} {'rounding':>10}  status"]
         for e in self.equations:

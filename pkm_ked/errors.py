@@ -7,7 +7,7 @@ shows a traceback for these.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 __all__ = ["PkmKedError", "ModelError", "ModelIssue", "KinematicsError", "SolverError"]
 
@@ -42,9 +42,14 @@ class ModelIssue:
                 where += f":{self.column}"
         return where
 
+    @property
+    def is_argument(self) -> bool:
+        """A command-line argument or option (path ``--name``) rather than a file node."""
+        return self.file is None and self.line is None and self.path.startswith("--")
+
     def __str__(self) -> str:
-        head = self.location()
-        if self.path:
+        head = self.path if self.is_argument else self.location()
+        if self.path and not self.is_argument:
             head += f": {self.path}"
         parts = [f"{head}: {self.message}"]
         if self.expected is not None:
@@ -81,7 +86,8 @@ class ModelError(PkmKedError, ValueError):
         self.got = first.got
         self.hint = first.hint
         n = len(self.issues)
-        head = f"{n} problem{'s' if n > 1 else ''} in the robot description"
+        where = "command-line arguments" if all(i.is_argument for i in self.issues) else "robot description"
+        head = f"{n} problem{'s' if n > 1 else ''} in the {where}"
         super().__init__(head + ":\n" + "\n".join(str(i) for i in self.issues))
 
 

@@ -6,7 +6,7 @@ All vectors in the base frame unless the name says otherwise; SI units. Built by
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 

@@ -75,12 +75,18 @@ def _items(text: str, what: str):
 
 
 def _to_si(value: str, expected, *, what: str) -> float:
+    from dataclasses import replace
+
+    from ..errors import ModelError
     from ..units import parse_quantity, to_si
 
     try:
         return float(value)  # a bare number is SI
     except ValueError:
         pass
-    if expected is None:
-        return float(parse_quantity(value)[0])
-    return float(to_si(value, expected))
+    try:
+        if expected is None:
+            return float(parse_quantity(value)[0])
+        return float(to_si(value, expected))
+    except ModelError as err:  # name the argument, not a file node
+        raise ModelError([replace(i, path=what) for i in err.issues]) from None

@@ -11,7 +11,8 @@ import typer
 from . import friendly, pose_coords
 
 
-def _wrench(text: str | None) -> list[float] | None:
+def _floats(text: str | None, n: int, option: str, expected: str) -> list[float] | None:
+    """``"1,2,3"`` -> [1.0, 2.0, 3.0], exactly ``n`` numbers (SI), or None when not given."""
     from ..errors import ModelError
 
     if text is None:
@@ -20,24 +21,8 @@ def _wrench(text: str | None) -> list[float] | None:
         values = [float(v) for v in text.split(",")]
     except ValueError:
         values = []
-    if len(values) != 6:
-        raise ModelError("cannot read the wrench", path="--wrench",
-                         expected="six numbers Fx,Fy,Fz,Mx,My,Mz in N and N*m (base frame)", got=repr(text))
-    return values
-
-
-def _point(text: str | None) -> list[float] | None:
-    from ..errors import ModelError
-
-    if text is None:
-        return None
-    try:
-        values = [float(v) for v in text.split(",")]
-    except ValueError:
-        values = []
-    if len(values) != 3:
-        raise ModelError("cannot read the point", path="--point",
-                         expected="three numbers x,y,z in m (base frame)", got=repr(text))
+    if len(values) != n:
+        raise ModelError(f"cannot read {option}", path=option, expected=expected, got=repr(text))
     return values
 
 
@@ -79,7 +64,8 @@ def register(app: typer.Typer) -> None:
 
         robot = load_robot(file)
         p = solve_pose(robot, pose_coords(robot, pose), check_range=check_range)
-        res = solve_static(robot, p, gravity=gravity, wrench=_wrench(wrench), point=_point(point))
+        res = solve_static(robot, p, gravity=gravity, wrench=_floats(wrench, 6, "--wrench", "six numbers Fx,Fy,Fz,Mx,My,Mz in N and N*m (base frame)"),
+                           point=_floats(point, 3, "--point", "three numbers x,y,z in m (base frame)"))
         typer.echo(f"{robot.name} at " + ", ".join(f"{k}={v:.6g}" for k, v in p.coords.items()) + " (SI)")
         typer.echo(res.format_table())
         if json_out is not None:

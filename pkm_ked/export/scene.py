@@ -18,7 +18,6 @@ import trimesh
 
 from ..model import Robot
 from ..pose import Pose
-from .meshes import DEFAULT_SEGMENTS
 from .tree import COLORS, Tree, build_tree
 
 __all__ = ["build_scene", "export_glb", "export_html", "scene_html", "external_urls"]

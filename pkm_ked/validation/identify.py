@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import dataclasses as dc
 import math
-import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -201,7 +200,6 @@ def identify_sprint_z3(robot: Robot, *, coords: dict | None = None, data: dict |
     coords = dict(coords or {"psi": 0.0, "theta": 0.0, "p_z": 0.875})
     data = dict(data or TABLE2_FIT)
     (e_t, e_h), (x_t, x_h) = data["eps_px"], data["xi_py"]
-    rho = e_t / x_t
     pose = robot.pose(**coords)  # the section and the load do not change the pose
     cache: dict = {}
 

@@ -19,12 +19,13 @@ from __future__ import annotations
 import csv
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from typing import ClassVar
 from pathlib import Path
 
 import numpy as np
 
-from .status import Entry, Status, Tolerance
+from .status import CaseResult, Entry, Status, Tolerance
 
 __all__ = ["CASE_DIR", "ROBOT_FILE", "run_polishing", "PolishingResult", "dh_chain", "trajectory",
            "equivalent_static_load", "format_report", "read_table2"]
@@ -107,24 +108,8 @@ def equivalent_static_load(robot, pose, table2: dict, q: dict) -> dict:
 
 
 @dataclass
-class PolishingResult:
-    entries: list
-    sections: dict = field(default_factory=dict)
-    figures: list = field(default_factory=list)
-    timings: dict = field(default_factory=dict)
-
-    def entry(self, id: str) -> Entry:
-        for e in self.entries:
-            if e.id == id:
-                return e
-        raise KeyError(id)
-
-    def as_dict(self) -> dict:
-        from .status import _jsonable
-
-        return {"case": "polishing-5dof", "entries": [e.as_dict() for e in self.entries],
-                "sections": _jsonable(self.sections), "figures": [str(p) for p in self.figures],
-                "timings_s": self.timings}
+class PolishingResult(CaseResult):
+    CASE: ClassVar[str] = "polishing-5dof"
 
 
 def _static_at(robot, q: dict, table2: dict):

@@ -10,8 +10,6 @@ import math
 import time
 from pathlib import Path
 
-import numpy as np
-
 from .status import Entry, Status, _jsonable
 
 __all__ = ["run_cases", "write_sprint_z3_report", "write_polishing_report", "fmt", "entries_table"]

@@ -21,17 +21,18 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from typing import ClassVar
 from pathlib import Path
 
 import numpy as np
 
-from ..audit import (Load, audit_reactions, audit_readings, determinate_reactions, platform_load,
+from ..audit import (audit_reactions, audit_readings, determinate_reactions, platform_load,
                      read_reaction_table, table_from_reactions)
 from .identify import (identify_sprint_z3, other_branch, ratio_is_stiffness_independent, vary,
                        write_identified_robot)
 from .paper_geometry import paper_platform, paper_pose
-from .status import REPRODUCTION, Entry, Status, Tolerance
+from .status import REPRODUCTION, CaseResult, Entry, Status, Tolerance
 
 __all__ = ["ROOT", "HOME", "run_sprint_z3", "SprintZ3Result", "choose_signs", "paper_reading",
            "symmetry_operators", "stiffness_symmetry", "reaction_maps", "map_symmetry_errors",
@@ -392,24 +393,8 @@ def plot_maps(maps: dict, out_dir: Path, model_name: str, signs=(1, 1)) -> list[
 
 
 @dataclass
-class SprintZ3Result:
-    entries: list
-    sections: dict = field(default_factory=dict)
-    figures: list = field(default_factory=list)
-    timings: dict = field(default_factory=dict)
-
-    def entry(self, id: str) -> Entry:
-        for e in self.entries:
-            if e.id == id:
-                return e
-        raise KeyError(id)
-
-    def as_dict(self) -> dict:
-        from .status import _jsonable
-
-        return {"case": "sprint-z3", "entries": [e.as_dict() for e in self.entries],
-                "sections": _jsonable({k: v for k, v in self.sections.items() if not k.startswith("_")}),
-                "figures": [str(p) for p in self.figures], "timings_s": self.timings}
+class SprintZ3Result(CaseResult):
+    CASE: ClassVar[str] = "sprint-z3"
 
 
 def _zero_tol(scale: float) -> Tolerance:

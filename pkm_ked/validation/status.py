@@ -19,7 +19,8 @@ without an identification. A validation that ends with one has found a gap to re
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
+from typing import ClassVar
 from enum import Enum
 
 __all__ = ["Status", "Tolerance", "Entry", "compare", "REPRODUCTION"]
@@ -113,3 +114,27 @@ def _jsonable(x):
     if isinstance(x, Enum):
         return x.value
     return x
+
+
+@dataclass
+class CaseResult:
+    """The result of one validation case: its entries (one per published number), report
+    sections (keys starting with ``_`` are internal and left out of the JSON), figures and
+    timings. Subclasses set ``CASE``, the case's name in the JSON."""
+
+    CASE: ClassVar[str] = ""
+    entries: list
+    sections: dict = field(default_factory=dict)
+    figures: list = field(default_factory=list)
+    timings: dict = field(default_factory=dict)
+
+    def entry(self, id: str) -> Entry:
+        for e in self.entries:
+            if e.id == id:
+                return e
+        raise KeyError(id)
+
+    def as_dict(self) -> dict:
+        return {"case": self.CASE, "entries": [e.as_dict() for e in self.entries],
+                "sections": _jsonable({k: v for k, v in self.sections.items() if not k.startswith("_")}),
+                "figures": [str(p) for p in self.figures], "timings_s": self.timings}
