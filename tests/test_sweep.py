@@ -209,3 +209,21 @@ def test_cli_sweep_and_modes(tmp_path):
     assert "39.78" in r.output
     r = runner.invoke(app, ["sweep", str(ROBOTS / "sprint_z3.yaml"), "--grid", "phi=0:1:2", "-o", str(out)])
     assert r.exit_code == 2
+
+
+@pytest.mark.parametrize("name", ["z3", "polish"])
+def test_lane_kinematics_equals_stacked(name, request, monkeypatch):
+    """The batch-last (lane) loop closure against the generic stacked one."""
+    from pkm_ked.solvers.sweep import fastkin
+
+    robot = request.getfixturevalue(name)
+    ind = _random_ind(robot, 200, 41)
+    a = solve_batch(robot, ind)
+    monkeypatch.setattr(fastkin, "ENABLED", False)
+    b = solve_batch(robot, ind)
+    assert np.array_equal(a.reached, b.reached)
+    assert np.allclose(a.coords, b.coords, rtol=0, atol=1e-12)
+    assert np.allclose(a.rcond, b.rcond, rtol=1e-9)
+    for la, lb in zip(a.limbs, b.limbs):
+        for f in ("p_child", "R_spring", "R_limb", "R_link"):
+            assert np.allclose(getattr(la, f), getattr(lb, f), rtol=0, atol=1e-12), f

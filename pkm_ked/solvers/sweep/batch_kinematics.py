@@ -34,6 +34,7 @@ from ...kinematics.state import PARALLEL_SIN
 from ...model import ElasticLink
 from ...rotations import euler_matrix, euler_rate_matrix
 from ...tolerances import tolerances as _tol
+from . import fastkin as _fastkin
 
 __all__ = ["BatchLimb", "BatchPoses", "solve_batch", "pose_from_batch", "rodrigues", "hat_b"]
 
@@ -400,11 +401,19 @@ def solve_batch(robot, ind: np.ndarray, *, fallback: bool = True) -> BatchPoses:
     N = ind.shape[0]
     home_ind, home_x = _home(spec)
     x = np.repeat(home_x[None, :], N, axis=0)
-    x[:, :spec.n_dep] = _dependent_guess(spec, ind)
     finite = np.all(np.isfinite(ind), axis=1)
     x[~finite] = home_x
     ind_safe = np.where(finite[:, None], ind, home_ind)
-    x, f = _newton(spec, ind_safe, x, MAX_NEWTON)
+    fast = _fastkin.supported(spec)
+    if fast:
+        fs = _fastkin.fast_spec(spec, home_ind, home_x)
+        from ...kinematics.solve import _reference_rotation
+
+        x[:, :spec.n_dep] = _fastkin.dependent_guess_fast(fs, ind_safe, _reference_rotation(spec))
+        x, f = _fastkin.newton_fast(fs, ind_safe, x, MAX_NEWTON, 1e-3 * _tol.closure_position_m)
+    else:
+        x[:, :spec.n_dep] = _dependent_guess(spec, ind_safe)
+        x, f = _newton(spec, ind_safe, x, MAX_NEWTON)
     bad = np.flatnonzero(~(f <= ACCEPT) & finite)
     messages: dict = {}
     if bad.size:  # continuation from home, vectorized
@@ -432,13 +441,63 @@ def solve_batch(robot, ind: np.ndarray, *, fallback: bool = True) -> BatchPoses:
     reached = (f <= ACCEPT) & finite
     for i in np.flatnonzero(~reached):
         messages.setdefault(int(i), "pose out of reach: the loops do not close")
-    F, J, frames, (p, R, c6) = _evaluate(spec, ind_safe, x, jac=True)
-    rcond = _rcond_frobenius(J)
+    if fast:
+        frames, (p, R, c6), rcond = _final_fast(fs, ind_safe, x)
+    else:
+        F, J, frames, (p, R, c6) = _evaluate(spec, ind_safe, x, jac=True)
+        rcond = _rcond_frobenius(J)
     limbs = [_limb_state(ls, fr, x[:, ls.x_offset:ls.x_offset + ls.n_vars], p, R)
              for ls, fr in zip(spec.limbs, frames)]
     p_ref = p + _mv(R, np.asarray(robot.platform.reference_point, float))
     return BatchPoses(spec=spec, ind=ind, coords=c6, x=x, p_platform=p, R_platform=R, p_ref=p_ref,
                       reached=reached, residual=f, rcond=rcond, limbs=limbs, messages=messages)
+
+
+def _final_fast(fs, ind: np.ndarray, x: np.ndarray):
+    """Frames (stacked (N, ...) arrays), platform and rcond at the solution, lane layout."""
+    from . import lanes as L
+
+    N = x.shape[0]
+    F, J, frames_l, (p_l, R_l, c6_l) = _fastkin.evaluate_fast(fs, L.lanes_of(ind), L.lanes_of(x), True)
+    rcond = _rcond_lanes(fs, J, N)
+    frames = []
+    for fr in frames_l:
+        pp, pc, Rp, Rc, Rm = fr
+        frames.append(([L.stack_vec([L.full(a, N) for a in v], N) for v in pp],
+                       [L.stack_vec([L.full(a, N) for a in v], N) for v in pc],
+                       [L.stack_mat([[L.full(a, N) for a in r] for r in M], N) for M in Rp],
+                       [L.stack_mat([[L.full(a, N) for a in r] for r in M], N) for M in Rc],
+                       [L.stack_mat([[L.full(a, N) for a in r] for r in M], N) for M in Rm]))
+    p = L.stack_vec([L.full(a, N) for a in p_l], N)
+    R = L.stack_mat([[L.full(a, N) for a in r] for r in R_l], N)
+    c6 = L.stack_vec([L.full(a, N) for a in c6_l], N)
+    return frames, (p, R, c6), rcond
+
+
+def _rcond_lanes(fs, J: list, N: int) -> np.ndarray:
+    """:func:`_rcond_frobenius` of a lane Jacobian: the inverse by the fixed-pivot
+    elimination; poses with small pivots (or not finite) recomputed the stacked way."""
+    from . import lanes as L
+
+    inv, worst = L.ge_inverse(J, fs.seq, fs.piv_ref)
+    nj = np.zeros(N)
+    for row in J:
+        for a in row:
+            if a.__class__ is float:
+                nj += a * a
+            else:
+                nj += a * a
+    ni = np.zeros(N)
+    for row in inv:
+        for a in row:
+            ni += a * a if a.__class__ is not float else a * a
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = 1.0 / np.sqrt(nj * ni)
+    redo = np.flatnonzero(~(worst >= _fastkin.PIVOT_RATIO) | ~np.isfinite(out))
+    if redo.size:
+        Jm = L.stack_mat([[L.full(a, N)[redo] for a in row] for row in J], redo.size)
+        out[redo] = _rcond_frobenius(Jm)
+    return np.nan_to_num(out)
 
 
 def _rcond_frobenius(J: np.ndarray) -> np.ndarray:
