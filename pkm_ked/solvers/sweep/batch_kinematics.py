@@ -174,6 +174,8 @@ class BatchPoses:
     rcond: np.ndarray
     limbs: list
     messages: dict
+    #: lane frames (see solve_batch(lanes=True)); None otherwise
+    lanes: object = None
 
     @property
     def n(self) -> int:
@@ -393,9 +395,13 @@ def _home(spec: RobotSpec):
     return hit[1], hit[2]
 
 
-def solve_batch(robot, ind: np.ndarray, *, fallback: bool = True) -> BatchPoses:
+def solve_batch(robot, ind: np.ndarray, *, fallback: bool = True, lanes: bool = False) -> BatchPoses:
     """Solve the loop closure of N poses given their independent coordinates ``ind``
-    (N, n_ind) in ``robot.pose_spec.independent`` order (SI). See the module doc."""
+    (N, n_ind) in ``robot.pose_spec.independent`` order (SI). See the module doc.
+
+    ``lanes``: on the lane path (:mod:`.fastkin`), skip the per-limb stacked states
+    (``limbs`` is then empty) and attach the lane frames as ``bp.lanes`` =
+    (frames per limb, platform p, R) instead (None off the lane path)."""
     spec = compile_robot(robot)
     ind = np.ascontiguousarray(np.asarray(ind, dtype=float).reshape(-1, len(spec.ind_index)))
     N = ind.shape[0]
@@ -442,7 +448,13 @@ def solve_batch(robot, ind: np.ndarray, *, fallback: bool = True) -> BatchPoses:
     for i in np.flatnonzero(~reached):
         messages.setdefault(int(i), "pose out of reach: the loops do not close")
     if fast:
-        frames, (p, R, c6), rcond = _final_fast(fs, ind_safe, x)
+        frames, (p, R, c6), rcond, lane = _final_fast(fs, ind_safe, x, stacked=not lanes)
+        if lanes:
+            p_ref = p + _mv(R, np.asarray(robot.platform.reference_point, float))
+            bp = BatchPoses(spec=spec, ind=ind, coords=c6, x=x, p_platform=p, R_platform=R, p_ref=p_ref,
+                            reached=reached, residual=f, rcond=rcond, limbs=[], messages=messages)
+            bp.lanes = lane
+            return bp
     else:
         F, J, frames, (p, R, c6) = _evaluate(spec, ind_safe, x, jac=True)
         rcond = _rcond_frobenius(J)
@@ -453,7 +465,7 @@ def solve_batch(robot, ind: np.ndarray, *, fallback: bool = True) -> BatchPoses:
                       reached=reached, residual=f, rcond=rcond, limbs=limbs, messages=messages)
 
 
-def _final_fast(fs, ind: np.ndarray, x: np.ndarray):
+def _final_fast(fs, ind: np.ndarray, x: np.ndarray, stacked: bool = True):
     """Frames (stacked (N, ...) arrays), platform and rcond at the solution, lane layout."""
     from . import lanes as L
 
@@ -461,7 +473,7 @@ def _final_fast(fs, ind: np.ndarray, x: np.ndarray):
     F, J, frames_l, (p_l, R_l, c6_l) = _fastkin.evaluate_fast(fs, L.lanes_of(ind), L.lanes_of(x), True)
     rcond = _rcond_lanes(fs, J, N)
     frames = []
-    for fr in frames_l:
+    for fr in (frames_l if stacked else ()):
         pp, pc, Rp, Rc, Rm = fr
         frames.append(([L.stack_vec([L.full(a, N) for a in v], N) for v in pp],
                        [L.stack_vec([L.full(a, N) for a in v], N) for v in pc],
@@ -471,7 +483,7 @@ def _final_fast(fs, ind: np.ndarray, x: np.ndarray):
     p = L.stack_vec([L.full(a, N) for a in p_l], N)
     R = L.stack_mat([[L.full(a, N) for a in r] for r in R_l], N)
     c6 = L.stack_vec([L.full(a, N) for a in c6_l], N)
-    return frames, (p, R, c6), rcond
+    return frames, (p, R, c6), rcond, (frames_l, p_l, R_l)
 
 
 def _rcond_lanes(fs, J: list, N: int) -> np.ndarray:

@@ -274,6 +274,10 @@ def solve_chunk(plan: SweepPlan, ind: np.ndarray) -> dict:
     ``status`` (N,) int8 (index into :data:`STATUS`), ``coords`` (N, 6), ``displacement``
     (N, 6), ``stiffness`` (N, 6, 6), ``reaction_base`` / ``reaction_joint`` (N, n_joints, 6),
     ``frequencies`` (N, n_modes) — those asked for in ``plan.outputs``."""
+    from . import fastcore
+
+    if fastcore.applicable(plan):
+        return fastcore.solve_chunk_lanes(plan, ind)
     robot = plan.robot
     bp = solve_batch(robot, ind)
     N = bp.n

@@ -82,7 +82,12 @@ def sub(a, b):
 
 
 def neg(a):
+    if a.__class__ is float:
+        return -a if a != 0.0 else 0.0
     return -a
+
+
+_neg = neg
 
 
 def dot(a, b):
