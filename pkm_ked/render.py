@@ -69,6 +69,10 @@ def as_field(obj, label: str = "") -> NodalField:
     return NodalField(nodes=nodes, platform=np.asarray(obj.platform_displacement, float), label=label)
 
 
+#: largest translation of a drawn mode shape (before the drawing scale), m
+MODE_AMPLITUDE_M = 1e-3
+
+
 def mode_field(modes, index: int) -> NodalField:
     """Mode ``index`` (0-based) of a modal result as a field labelled with its frequency.
 
@@ -82,7 +86,12 @@ def mode_field(modes, index: int) -> NodalField:
     if shape is None:
         shape = modes.shapes[index]
     f = float(np.asarray(modes.frequencies_hz)[index])
-    return as_field(shape, label=f"mode {index + 1}: {f:.4g} Hz")
+    field = as_field(shape)
+    # a mode shape has no physical amplitude: draw it normalized to 1 mm largest translation
+    s = MODE_AMPLITUDE_M / (field.max_translation or 1.0)
+    return NodalField(nodes={k: (p, d * s) for k, (p, d) in field.nodes.items()},
+                      platform=field.platform * s,
+                      label=f"mode {index + 1}: {f:.4g} Hz, shape normalized to 1 mm largest translation")
 
 
 @dataclass(frozen=True)

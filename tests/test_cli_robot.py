@@ -75,3 +75,30 @@ def test_solve_unreachable_pose_exits_2_naming_the_limb():
     r = runner.invoke(app, ["solve", f, "--pose", "theta=150deg", "--no-check-range"])
     assert r.exit_code == 2
     assert "limb" in r.output and "Traceback" not in r.output
+
+
+@pytest.mark.parametrize("name", ["sprint_z3.yaml", "polishing_5dof.yaml"])
+def test_render_mode_uses_the_modal_solver(name, tmp_path):
+    f = str(ROOT / "robots" / name)
+    a, b = tmp_path / "m1.png", tmp_path / "m3.png"
+    for mode, out in ((1, a), (3, b)):
+        r = runner.invoke(app, ["render", f, "--mode", str(mode), "--size", "320x240", "-o", str(out)])
+        assert r.exit_code == 0, r.output
+        robot = pk.load_robot(f)
+        hz = pk.modes(robot, robot.pose(), n=mode).frequencies_hz[mode - 1]
+        assert f"mode {mode}: {hz:.4g} Hz" in r.output
+    assert a.read_bytes() != b.read_bytes()
+
+
+def test_a_bug_reaches_the_user_as_a_message_not_a_traceback(monkeypatch):
+    import pkm_ked.solvers.static as static
+
+    def broken(*args, **kwargs):
+        raise ZeroDivisionError("simulated bug")
+
+    monkeypatch.setattr(static, "solve_static", broken)
+    monkeypatch.delenv("PKM_KED_DEBUG", raising=False)
+    r = runner.invoke(app, ["solve", str(ROOT / "robots" / "sprint_z3.yaml")])
+    assert r.exit_code == 3
+    assert "internal error: ZeroDivisionError: simulated bug" in r.output
+    assert "Traceback" not in r.output

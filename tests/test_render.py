@@ -79,7 +79,9 @@ def test_mode_field_accepts_a_modal_result(robot, poses):
         shapes = [shape, shape]
 
     f = mode_field(Modes(), 1)
-    assert isinstance(f, NodalField) and f.label == "mode 2: 40 Hz"
+    assert isinstance(f, NodalField) and f.label.startswith("mode 2: 40 Hz")
+    # a mode shape has no amplitude: it is drawn normalized to 1 mm largest translation
+    assert f.max_translation == pytest.approx(1e-3, rel=1e-12)
 
 
 def test_up_axis_follows_gravity(tmp_path, robot, poses):

@@ -6,6 +6,7 @@ a message and exit code 2, never as a traceback.
 
 from __future__ import annotations
 
+import os
 from functools import wraps
 
 import typer
@@ -28,6 +29,15 @@ def friendly(func):
         except FileNotFoundError as err:
             typer.echo(f"error: file not found: {err.filename}", err=True)
             raise typer.Exit(code=2)
+        except (typer.Exit, typer.Abort, KeyboardInterrupt):
+            raise
+        except Exception as err:  # a bug, not the user's error: say so, without a traceback
+            if os.environ.get("PKM_KED_DEBUG"):
+                raise
+            typer.echo(f"internal error: {type(err).__name__}: {err}\n"
+                       "    this is a bug in pkm_ked, not in your input; rerun with PKM_KED_DEBUG=1 "
+                       "for the traceback and report it", err=True)
+            raise typer.Exit(code=3)
 
     return wrapper
 

@@ -20,6 +20,7 @@ infinite frequency.
 
 from __future__ import annotations
 
+from types import SimpleNamespace
 from dataclasses import dataclass
 
 import numpy as np
@@ -71,6 +72,15 @@ class ModalResult:
     @property
     def n_modes(self) -> int:
         return int(self.frequencies_hz.size)
+
+    def field(self, index: int) -> SimpleNamespace:
+        """Mode ``index`` (0-based) as a displacement field like a static result's:
+        ``nodes`` limb -> (positions (n, 3), displacements (n, 6)) and
+        ``platform_displacement`` (6,), base frame, per unit modal coordinate."""
+        if not 0 <= index < self.n_modes:
+            raise IndexError(f"mode index {index} outside 0..{self.n_modes - 1}")
+        nodes = {name: (n.positions, n.shapes[index]) for name, n in self.nodes.items()}
+        return SimpleNamespace(nodes=nodes, platform_displacement=self.platform[:, index].copy())
 
     def to_dict(self) -> dict:
         return {"frequencies_hz": self.frequencies_hz.tolist(),
