@@ -372,7 +372,5 @@ def format_report(result: PolishingResult) -> str:
         "",
         *[f"- `{a['path']}`: {a['value']} — {' '.join(str(a['reason']).split())}" for a in s["assumptions"]],
         "",
-        f"Run time {fmt(result.timings.get('total'))} s.",
-        "",
     ]
     return "\n".join(lines)

@@ -304,10 +304,7 @@ def write_sprint_z3_report(result, out_dir: Path) -> Path:
             _json_block([e.as_dict() for e in result.entries]),
             "",
             "</details>",
-            "",
-            f"Run time: {fmt(result.timings.get('total'))} s "
-            + "(" + ", ".join(f"{k} {v:.1f} s" for k, v in result.timings.items() if k != "total") + ").",
-            ""]
+            ""]  # run times go to the JSON only, so that a rerun reproduces the report byte for byte
     path = Path(out_dir) / "REPORT.md"
     path.write_text("\n".join(out))
     return path
