@@ -93,7 +93,19 @@ def sweep_arrays(robot, ind: np.ndarray, *, outputs=("displacement", "reactions"
         plan = make_plan(robot, outputs, n_modes, modal=modal, cb_modes=cb_modes,
                          invariance="auto" if method != "loop" else "never")
     per = max(row, (max(1, int(chunk_size)) // row) * row)
+    nproc = int(workers) if workers is not None and scheduler is None else 1
+    if nproc > 1 and ind.shape[0] > per:
+        # balance: a multiple of the workers' number of chunks, of whole rows
+        n_ch = -(-ind.shape[0] // per)
+        n_ch = -(-n_ch // nproc) * nproc
+        per = max(row, -(-(-(-ind.shape[0] // n_ch)) // row) * row)
     chunks = [ind[k:k + per] for k in range(0, ind.shape[0], per)]
+    if nproc > 1 and len(chunks) > 1:
+        from .executors import run_chunks_shared
+
+        out = run_chunks_shared(plan, chunks, method="loop" if method == "loop" else "batched",
+                                workers=nproc, progress=progress)
+        return out, plan
     offsets = np.concatenate([[0], np.cumsum([len(c) for c in chunks])])
     out: dict = {}
 

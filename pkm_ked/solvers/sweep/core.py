@@ -117,10 +117,23 @@ def make_plan(robot, outputs=OUTPUTS, n_modes: int = 6, *, modal: str = "full",
     limbs = []
     notes = []
     want_modes = "frequencies" in outputs
+    asms = []  # one assembly per reference pose, shared by the limbs
+    for p in refs:
+        try:
+            asms.append((p, assemble(robot, p)))
+        except SolverError as err:
+            asms.append((p, err))
+
+    def condense_ref(pose, asm, k):
+        if isinstance(asm, SolverError):
+            raise asm
+        sub = asm.limbs[k]
+        return condense_limb(sub, asm.p_ref, pose.limb(sub.name).R_base_limb, sub.joints[-1].p, modes=True)
+
     for k, limb in enumerate(robot.limbs):
         kept = cb_modes if modal == "reduced" else None
         try:
-            cond = [_condense_at(robot, p, k, modes=True) for p in refs]
+            cond = [condense_ref(p, a, k) for p, a in asms]
         except SolverError as err:
             limbs.append(LimbPlan(limb.name, k, False, None, kept, reason=str(err).splitlines()[0]))
             continue

@@ -8,11 +8,12 @@ pose's numbers depend on that pose alone. Results are gathered in chunk order; `
 
 from __future__ import annotations
 
+import os
 from concurrent.futures import ProcessPoolExecutor, as_completed
 
 import numpy as np
 
-__all__ = ["run_chunk", "run_chunks"]
+__all__ = ["run_chunk", "run_chunks", "run_chunks_shared", "output_layout"]
 
 
 def run_chunk(plan, ind: np.ndarray, method: str = "batched") -> dict:
@@ -94,3 +95,98 @@ def _run_dask(plan, chunks, method, scheduler, tick, results) -> list:
     finally:
         if own:
             client.close()
+
+
+# ------------------------------------------------------------------ local processes, shared outputs
+
+def output_layout(plan, N: int) -> dict:
+    """name -> (shape, dtype) of the arrays a chunk solve returns for ``plan`` (N poses)."""
+    nj = len(plan.joint_keys)
+    lay = {"status": ((N,), np.int8), "coords": ((N, 6), np.float64)}
+    if "displacement" in plan.outputs:
+        lay["displacement"] = ((N, 6), np.float64)
+    if "stiffness" in plan.outputs:
+        lay["stiffness"] = ((N, 6, 6), np.float64)
+    if "reactions" in plan.outputs:
+        lay["reaction_base"] = ((N, nj, 6), np.float64)
+        lay["reaction_joint"] = ((N, nj, 6), np.float64)
+    if "frequencies" in plan.outputs:
+        lay["frequencies"] = ((N, plan.n_modes), np.float64)
+    return lay
+
+
+def _shm_dir() -> str:
+    import tempfile
+
+    return "/dev/shm" if os.path.isdir("/dev/shm") and os.access("/dev/shm", os.W_OK) else tempfile.gettempdir()
+
+
+_WORKER_PLAN = None
+
+
+def _init_worker(plan):  # pragma: no cover - runs in worker processes
+    """Worker set-up: one thread for BLAS, and the plan received once (its compiled robot,
+    home pose and lane constants then cached across this worker's chunks)."""
+    global _WORKER_PLAN
+    _limit_threads()
+    _WORKER_PLAN = plan
+
+
+def _run_chunk_into(ind, method, files: dict, start: int):  # pragma: no cover - in workers
+    """Solve one chunk in a worker and write its rows straight into the shared output files
+    (no result arrays through the pipe); returns the messages only."""
+    res = run_chunk(_WORKER_PLAN, ind, method)
+    n = len(ind)
+    for key, (path, shape, dtype) in files.items():
+        mm = np.memmap(path, dtype=dtype, mode="r+", shape=shape)
+        mm[start:start + n] = res[key]
+        mm.flush()
+        del mm
+    return res.get("message", {})
+
+
+def run_chunks_shared(plan, chunks: list, *, method: str = "batched", workers: int = 2,
+                      progress=None) -> dict:
+    """Every chunk on ``workers`` local processes, each writing its rows into output arrays
+    shared through memory-mapped files (in /dev/shm when available): the results do not
+    travel through the process pipes (pickling them cost more than solving them). Returns
+    the merged outputs (the layout of :func:`output_layout`, plus ``message``)."""
+    import tempfile
+
+    N = int(sum(len(c) for c in chunks))
+    lay = output_layout(plan, N)
+    tmp = tempfile.mkdtemp(prefix="pkm_ked_sweep_", dir=_shm_dir())
+    files = {}
+    try:
+        for key, (shape, dtype) in lay.items():
+            path = os.path.join(tmp, key + ".bin")
+            np.memmap(path, dtype=dtype, mode="w+", shape=shape).flush()
+            files[key] = (path, shape, dtype)
+        starts = np.concatenate([[0], np.cumsum([len(c) for c in chunks])])
+        messages: dict = {}
+        done = 0
+        with ProcessPoolExecutor(max_workers=int(workers), initializer=_init_worker, initargs=(plan,)) as ex:
+            futs = {ex.submit(_run_chunk_into, c, method, files, int(starts[k])): k
+                    for k, c in enumerate(chunks)}
+            for fut in as_completed(futs):
+                k = futs[fut]
+                msgs = fut.result()
+                messages.update({int(starts[k] + i): m for i, m in msgs.items()})
+                done += len(chunks[k])
+                if progress is not None:
+                    progress(done, N)
+        out = {}
+        for key, (path, shape, dtype) in files.items():
+            out[key] = np.array(np.memmap(path, dtype=dtype, mode="r", shape=shape))
+        out["message"] = messages
+        return out
+    finally:
+        for path, _, _ in files.values():
+            try:
+                os.remove(path)
+            except OSError:
+                pass
+        try:
+            os.rmdir(tmp)
+        except OSError:
+            pass
