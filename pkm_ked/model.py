@@ -223,9 +223,11 @@ class Limb:
 class Platform:
     """The rigid moving platform. Vectors in the platform frame (m, kg, kg·m²).
 
-    ``reference_point`` is where platform displacements are reported and the pose
-    coordinates p_x, p_y, p_z refer to (the platform frame's origin is the reference point
-    unless stated); ``inertia`` is about the centre of mass.
+    ``reference_point`` is where platform displacements, Cartesian stiffness and applied
+    wrenches are referred to (default the platform frame's origin). The pose coordinates
+    p_x, p_y, p_z are always the platform frame's origin (see :class:`PoseSpec`); the two
+    coincide unless the file sets a reference point elsewhere. ``inertia`` is about the
+    centre of mass.
     """
 
     mass: float
