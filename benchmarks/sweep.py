@@ -66,7 +66,8 @@ def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="smaller samples")
     ap.add_argument("--skip-memory", action="store_true")
-    ap.add_argument("--workers", type=int, default=None, help="local processes for the batched sweep")
+    ap.add_argument("--workers", type=int, default=None,
+                    help="local processes for the batched sweeps (default: report 1 and 2)")
     ap.add_argument("--memory-child", type=int, default=0, help=argparse.SUPPRESS)
     ap.add_argument("--chunk", type=int, default=8192)
     args = ap.parse_args(argv)
@@ -88,10 +89,15 @@ def main(argv=None):
     g = _grid(41, 73) if q else _grid(101, 361)
     n_b = g["theta"].size * g["psi"].size
     sweep(robot, _grid(3, 5), {"p_z": 0.875}, outputs=("displacement", "reactions"))  # warm up
-    t = time.perf_counter()
-    ds = sweep(robot, g, {"p_z": 0.875}, outputs=("displacement", "reactions"), chunk_size=args.chunk,
-               workers=args.workers)
-    batched = _rate(n_b, time.perf_counter() - t)
+    procs = [args.workers] if args.workers else [1, 2]
+    batched_by = {}
+    for w in procs:
+        t = time.perf_counter()
+        ds = sweep(robot, g, {"p_z": 0.875}, outputs=("displacement", "reactions"), chunk_size=args.chunk,
+                   workers=w)
+        batched_by[w] = _rate(n_b, time.perf_counter() - t)
+    best_w = max(batched_by, key=batched_by.get)
+    batched = batched_by[best_w]
     # the kinematics alone
     from pkm_ked.solvers.sweep import grid_poses
     from pkm_ked.solvers.sweep.batch_kinematics import solve_batch
@@ -117,18 +123,27 @@ def main(argv=None):
         fe.solve_reference(robot, solve_pose(robot, dict(zip(names, row))))
     ops = _rate(n_fe, time.perf_counter() - t)
     print("\n(a) statics: displacement + all joint reactions (base and joint frames)")
-    print(f"    batched sweep      {batched:12.0f} poses/s  ({n_b} poses, chunks of {args.chunk}, "
-          f"workers={args.workers or 1})")
+    for w, r in batched_by.items():
+        print(f"    batched sweep      {r:12.0f} poses/s  ({n_b} poses, chunks of {args.chunk}, "
+              f"{w} process{'es' if w > 1 else ''}; sweep() end to end: plan, solve, Dataset)")
     print(f"      of which kinematics alone {kin:10.0f} poses/s")
     print(f"    loop solve_static  {loop:12.1f} poses/s  ({n_loop} poses, pose solve included)")
     print(f"    OpenSees per pose  {ops:12.1f} poses/s  ({n_fe} poses, model rebuilt and solved)")
-    print(f"    ratios: batched/loop = {batched / loop:.0f}x, batched/OpenSees = {batched / ops:.0f}x")
+    print(f"    ratios ({best_w} process{'es' if best_w > 1 else ''}): batched/loop = {batched / loop:.0f}x, "
+          f"batched/OpenSees = {batched / ops:.0f}x")
     # (b) frequencies ---------------------------------------------------------------------
     gr = _grid(21, 37) if q else _grid(41, 73)
     n_r = gr["theta"].size * gr["psi"].size
-    t = time.perf_counter()
-    sweep(robot, gr, {"p_z": 0.875}, outputs=("frequencies",), modal="reduced", cb_modes=6)
-    red = _rate(n_r, time.perf_counter() - t)
+    red_by = {}
+    for w in procs:
+        t = time.perf_counter()
+        sweep(robot, gr, {"p_z": 0.875}, outputs=("frequencies",), modal="reduced", cb_modes=6,
+              chunk_size=args.chunk, workers=w)
+        red_by[w] = _rate(n_r, time.perf_counter() - t)
+    red = max(red_by.values())
+    from pkm_ked.solvers.sweep.reduced import reduced_frequency_error, working_plane
+
+    cb_err = {m: reduced_frequency_error(robot, working_plane(robot, 9, 37), cb_modes=m).max for m in (4, 5, 6)}
     gf = _grid(3, 10) if q else _grid(5, 20)
     n_f = gf["theta"].size * gf["psi"].size
     t = time.perf_counter()
@@ -140,7 +155,10 @@ def main(argv=None):
         modes(robot, solve_pose(robot, dict(zip(names, row))), 6)
     mloop = _rate(n_m, time.perf_counter() - t)
     print("\n(b) six lowest natural frequencies")
-    print(f"    batched reduced (CB, 6 modes/limb) {red:10.0f} poses/s  ({n_r} poses)")
+    for w, r in red_by.items():
+        print(f"    batched reduced (CB, 6 modes/limb) {r:10.0f} poses/s  ({n_r} poses, {w} process{'es' if w > 1 else ''})")
+    print("    CB error over the working plane (9 x 37 poses), worst of 6 modes: "
+          + ", ".join(f"{m} modes/limb {e:.2e}" for m, e in cb_err.items()))
     print(f"    batched full (all limb modes)      {full:10.1f} poses/s  ({n_f} poses)")
     print(f"    loop of modes()                    {mloop:10.1f} poses/s  ({n_m} poses)")
     print(f"    ratios: reduced/loop = {red / mloop:.0f}x, full/loop = {full / mloop:.1f}x")

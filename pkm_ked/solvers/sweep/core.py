@@ -24,6 +24,7 @@ stiffness not positive definite); outputs of non-ok poses are NaN.
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -113,10 +114,29 @@ def make_plan(robot, outputs=OUTPUTS, n_modes: int = 6, *, modal: str = "full",
         raise SolverError(f"modal must be 'full' or 'reduced'; got {modal!r}")
     if modal == "reduced" and (cb_modes is None or cb_modes < 0):
         raise SolverError("a reduced modal model needs cb_modes >= 0 fixed-interface modes per limb")
+    key = (id(robot), modal, cb_modes, invariance)
+    hit = _PLAN_CACHE.get(key)
+    if hit is not None and hit[0]() is robot:
+        limbs, notes = hit[1]
+    else:
+        limbs, notes = _plan_limbs(robot, modal, cb_modes, invariance)
+        _PLAN_CACHE[key] = (weakref.ref(robot), (limbs, notes))
+    keys = tuple(j.key for limb in robot.limbs for j in limb.joints)
+    return SweepPlan(robot=robot, limbs=list(limbs), outputs=outputs, n_modes=int(n_modes), joint_keys=keys,
+                     gravity=np.asarray(robot.gravity, float), modal=modal, cb_modes=cb_modes,
+                     notes=list(notes))
+
+
+#: the limbs' plans per (robot object, modal, cb_modes, invariance): Robots are immutable
+#: (like :func:`pkm_ked.kinematics.chain.compile_robot`'s cache), so a second sweep of the same
+#: robot reuses its condensations instead of re-assembling the reference poses
+_PLAN_CACHE: dict = {}
+
+
+def _plan_limbs(robot, modal, cb_modes, invariance):
     refs = reference_poses(robot, 3)
     limbs = []
     notes = []
-    want_modes = "frequencies" in outputs
     asms = []  # one assembly per reference pose, shared by the limbs
     for p in refs:
         try:
@@ -143,11 +163,7 @@ def make_plan(robot, outputs=OUTPUTS, n_modes: int = 6, *, modal: str = "full",
         limbs.append(LimbPlan(limb.name, k, inv, cond[0].truncated(kept) if inv else None, kept, reason))
         notes.append(f"limb {limb.name}: " + ("condensed once in its frame (pose-invariant)" if inv
                                               else f"condensed per pose ({reason})"))
-    del want_modes
-    keys = tuple(j.key for limb in robot.limbs for j in limb.joints)
-    return SweepPlan(robot=robot, limbs=limbs, outputs=outputs, n_modes=int(n_modes), joint_keys=keys,
-                     gravity=np.asarray(robot.gravity, float), modal=modal, cb_modes=cb_modes,
-                     notes=notes)
+    return limbs, notes
 
 
 # ------------------------------------------------------------------------------ per pose data
