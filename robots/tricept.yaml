@@ -27,8 +27,8 @@ source:
       value: leg cylinder tube 90/70 mm, leg rod tube 60/40 mm, central tube 160/120 mm
       reason: plausible sizes; the passive leg carries the bending and torsion and is the stiffest.
     - path: limbs[0].chain[1].link.elastic
-      value: leg cylinder 550 mm (U to P), rod 350 mm (P to S), 2 elements each
-      reason: the leg is 1030.8 mm at home, so the prismatic gap is 130.8 mm at home.
+      value: leg cylinder 500 mm (U to P), rod 350 mm (P to S), 2 elements each
+      reason: the leg is 1030.8 mm at home, so the prismatic gap is 180.8 mm at home.
     - path: limbs[3].chain
       value: central cylinder 550 mm (U to P), rod 300 mm (P to A), P passive (its gap 150 mm at home)
       reason: >-
@@ -50,11 +50,11 @@ source:
       value: an 80 kg wrist and spindle, CoM 250 mm beyond A along the platform axis
       reason: a plausible two-axis wrist with its spindle, as a rigid payload.
     - path: limbs[0].chain[0].joint.initial
-      value: U [-0.2450, 0] rad, P 130.8 mm; central P 150 mm
+      value: U [-0.2450, 0] rad, P 180.8 mm; central P 150 mm
       reason: the home pose's values (leg tilt asin(0.25 / 1.0308) towards the axis).
   notes:
     - "Pose: XYZ convention (rotations a, b, c about base x, y, z); independent x, y, z of A; the angles follow from the passive leg."
-    - "Workspace: x, y within 100 mm, z 900..1100 mm: every prismatic gap stays positive (legs >= 66 mm, central leg >= 50 mm)."
+    - "Workspace: x, y within 100 mm, z 900..1100 mm: every prismatic gap stays positive (legs >= 35.8 mm at the corner x = y = -100 mm, z = 900 mm; central leg >= 50 mm)."
 gravity: [0, 0, 9.81 m/s^2]
 materials:
   steel: {E: 210 GPa, nu: 0.3, rho: 7850 kg/m^3}
@@ -96,10 +96,10 @@ limbs:
       - joint:
           name: P
           type: P
-          origin: {xyz: [0, 0, 550 mm]}
+          origin: {xyz: [0, 0, 500 mm]}
           axis: [0, 0, 1]
           actuated: true
-          initial: 130.8 mm
+          initial: 180.8 mm
           springs: {tx: 300 N/um, ty: 300 N/um, tz: 150 N/um, rx: 5 MN*m/rad, ry: 5 MN*m/rad, rz: 2 MN*m/rad}
       - link:
           name: rod
