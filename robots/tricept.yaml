@@ -54,7 +54,7 @@ source:
       reason: the home pose's values (leg tilt asin(0.25 / 1.0308) towards the axis).
   notes:
     - "Pose: XYZ convention (rotations a, b, c about base x, y, z); independent x, y, z of A; the angles follow from the passive leg."
-    - "Workspace: x, y within 100 mm, z 900..1100 mm: every prismatic gap stays positive (legs >= 35.8 mm at the corner x = y = -100 mm, z = 900 mm; central leg >= 50 mm)."
+    - "Workspace: x, y within 100 mm, z 900..1100 mm: every prismatic gap stays positive (legs >= 35.8 mm, leg3 at the corner x = y = -100 mm, z = 900 mm; central leg >= 50 mm)."
 gravity: [0, 0, 9.81 m/s^2]
 materials:
   steel: {E: 210 GPa, nu: 0.3, rho: 7850 kg/m^3}

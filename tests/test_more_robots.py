@@ -332,3 +332,32 @@ def test_sweep_equals_single_pose(name):
     print(f"{name} sweep vs single pose: " + ", ".join(f"{k} {v:.1e}" for k, v in worst.items()))
     for k, v in worst.items():
         assert v <= SWEEP_TOL, (k, v)
+
+
+# ------------------------------------------------------------------ library problems found
+
+@pytest.mark.xfail(strict=True, reason=(
+    "pkm_ked/kinematics/state.py::_joint_states puts a U joint's springs in its intermediate "
+    "frame (R_mid) whatever Joint.spring_frame says, and the loader (topology/schema.py) "
+    "accepts spring_frame: parent on a U joint without a word: the key is silently ignored "
+    "(and pkm-ked check / describe_robot prints 'springs in child frame' for U joints, which "
+    "is not the frame used). Fix: reject spring_frame on U joints in the consistency checks "
+    "(or honour it), and have describe name the intermediate frame."))
+def test_u_joint_spring_frame_is_not_silently_ignored():
+    from pkm_ked.errors import ModelError
+
+    text = (ROBOTS / "hexapod_6ups.yaml").read_text()
+    old = "          springs: {tx: 280 N/um, ty: 330 N/um, tz: 330 N/um, rz: 20 MN*m/rad}"
+    assert text.count(old) == 2
+    text = text.replace(old, "          spring_frame: parent\n" + old)
+    try:
+        robot = pk.load_robot(text)
+    except ModelError:
+        return  # rejected: fine
+    base = pk.load_robot(ROBOTS / "hexapod_6ups.yaml")
+    coords = dict(x=0.02, c=0.03)
+    j_parent = robot.pose(**coords).joint("leg1.U")
+    j_child = base.pose(**coords).joint("leg1.U")
+    # honoured: the spring frame is the parent frame, not the child's default
+    assert np.allclose(j_parent.R_base_spring, j_parent.R_base_parent)
+    assert not np.allclose(j_parent.R_base_spring, j_child.R_base_spring)
