@@ -24,6 +24,7 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
 from .assembly import assemble, eliminate, reduce, rigid_map
+from .assembly.synthesis import point3
 from .errors import SolverError
 
 __all__ = ["GuyanReduction", "guyan", "cartesian_stiffness", "limb_interface_stiffness",
@@ -94,9 +95,7 @@ def platform_stiffness(system) -> np.ndarray:
 def _move(K_ref: np.ndarray, p_ref, point) -> np.ndarray:
     if point is None:
         return K_ref
-    point = np.asarray(point, dtype=float).reshape(-1)
-    if point.shape != (3,) or not np.all(np.isfinite(point)):
-        raise SolverError(f"point must be 3 finite coordinates (m, base frame); got {point!r}")
+    point = point3(point)
     A_inv = rigid_map(p_ref, point)  # u_ref = A^{-1} u_p
     return A_inv.T @ K_ref @ A_inv
 

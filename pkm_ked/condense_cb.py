@@ -53,7 +53,7 @@ def craig_bampton(K, M, boundary, n_modes: int) -> CraigBampton:
     i = np.setdiff1d(np.arange(n), b)
     n_modes = int(min(max(n_modes, 0), i.size))
     K_ii, K_ib = K[np.ix_(i, i)], K[np.ix_(i, b)]
-    M_ii, M_ib = M[np.ix_(i, i)], M[np.ix_(i, b)]
+    M_ii = M[np.ix_(i, i)]
     try:
         cf = sla.cho_factor(K_ii)
     except np.linalg.LinAlgError:

@@ -38,7 +38,9 @@ Units are SI everywhere; frames are named in attribute names where they are not 
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Literal
 
 import numpy as np
@@ -318,6 +320,26 @@ class Robot:
 
     def __post_init__(self):
         object.__setattr__(self, "gravity", _ro(self.gravity))
+
+    @cached_property
+    def geometry_fingerprint(self) -> str:
+        """A digest of what decides the loop closure (limb chains: joint types, origins and
+        axes, mounts, platform attachments; the pose parameterization), not of stiffness or
+        mass: a pose solved for one robot is valid for another with the same fingerprint."""
+        h = hashlib.sha256()
+        h.update(repr((self.pose_spec.convention, self.pose_spec.names)).encode())
+
+        def put(*arrays):
+            for a in arrays:
+                h.update(b"-" if a is None else np.ascontiguousarray(a, dtype=float).tobytes())
+
+        for limb in self.limbs:
+            h.update(limb.name.encode())
+            put(limb.mount.xyz, limb.mount.rpy, limb.platform_origin.xyz, limb.platform_origin.rpy)
+            for j in limb.joints:
+                h.update(f"{j.name}:{j.type}".encode())
+                put(j.origin.xyz, j.origin.rpy, j.axis, j.axis2)
+        return h.hexdigest()[:16]
 
     def limb(self, name: str) -> Limb:
         for limb in self.limbs:

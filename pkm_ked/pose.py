@@ -70,6 +70,8 @@ class Pose:
     ``p_base_platform``, ``R_base_platform``: the platform frame in the base frame.
     ``p_base_reference``: the platform reference point, base frame.
     ``closure_residual``: max loop-closure error after the solve (m or rad).
+    ``robot_fingerprint``: the solving robot's :attr:`Robot.geometry_fingerprint` (empty
+    for a pose built by hand); assembly refuses a pose solved for another geometry.
     """
 
     robot_name: str
@@ -81,6 +83,7 @@ class Pose:
     limbs: tuple[LimbState, ...]
     closure_residual: float = 0.0
     branch: str = ""
+    robot_fingerprint: str = ""
 
     def joint(self, key: str) -> JointState:
         for limb in self.limbs:

@@ -17,11 +17,15 @@ class Tolerances:
     zero_eigenvalue_rel: float = 1e-10
     #: equilibrium residual relative to the applied load that a solution must meet
     equilibrium_rel: float = 1e-9
-    #: loop-closure residual of the inverse kinematics, m (position) and rad (orientation)
+    #: loop-closure residual of the inverse kinematics: one bound for its position rows (m)
+    #: and its orientation rows (rad), since the solver's residual stacks both
     closure_position_m: float = 1e-12
-    closure_angle_rad: float = 1e-12
     #: a Jacobian whose smallest singular value over its largest is below this is singular
     singular_rcond: float = 1e-9
+    #: a static solution whose worst body residual exceeds this fraction of the load scale is
+    #: rejected as ill-conditioned (round-off grows like n^4 with n elements per link: 1e-7
+    #: was measured at 400 elements per link; the tests hold solutions to equilibrium_rel)
+    reject_unbalanced_rel: float = 1e-4
     #: residual (N or N*m) above which a published reaction table fails an equilibrium audit
     audit_residual: float = 1e-3
 

@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 import yourdfpy
 
-from pkm_ked.errors import SolverError
 from pkm_ked.export import export_urdf
 from pkm_ked.export.closures import read_joint_values
 from pkm_ked.export.scene import export_html, external_urls
@@ -82,10 +81,7 @@ def test_render_static_deflection(tmp_path, name):
 
     robot = load(name)
     pose = robot.pose(**ROBOTS[name][1][0])
-    try:
-        res = solve_static(robot, pose)
-    except SolverError as err:  # the solver is another module's: report, do not hide
-        pytest.xfail(f"static solver: {err}")
+    res = solve_static(robot, pose)
     a = render(robot, pose, tmp_path / "s0.png", field=res, scale=0.0, size_px=(400, 300), dpi=100)
     b = render(robot, pose, tmp_path / "s1.png", field=res, size_px=(400, 300), dpi=100,
                label="static deflection under gravity")
@@ -103,10 +99,7 @@ def test_readme_images(tmp_path):
 
     from pkm_ked.render import README_POSES, render_readme_images
 
-    try:
-        infos = render_readme_images(tmp_path)
-    except SolverError as err:
-        pytest.xfail(f"static solver: {err}")
+    infos = render_readme_images(tmp_path)
     assert sorted(i.path.name for i in infos) == sorted(f"{n}.png" for n in README_POSES)
     for info in infos:
         assert Image.open(info.path).size == (1600, 1200)

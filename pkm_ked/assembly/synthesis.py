@@ -177,7 +177,7 @@ class Assembly:
         reference point) is ``A @ u[:6]``."""
         if point is None:
             return np.eye(6)
-        return rigid_map(point, self.p_ref)
+        return rigid_map(point3(point), self.p_ref)
 
     def wrench_load(self, wrench, point=None) -> np.ndarray:
         """Load vector (n,) of a wrench [Fx, Fy, Fz, Mx, My, Mz] (N, N*m, base frame) on the
@@ -194,6 +194,17 @@ class Assembly:
         F = np.zeros(self.n_dofs)
         F[b.node_dof(node)] = _vector6(load, "load")
         return F
+
+
+def point3(point, name: str = "point") -> np.ndarray:
+    """A point as 3 finite coordinates (m, base frame), else SolverError."""
+    try:
+        arr = np.asarray(point, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        arr = np.full(0, np.nan)
+    if arr.shape != (3,) or not np.all(np.isfinite(arr)):
+        raise SolverError(f"{name} must be 3 finite coordinates (m, base frame); got {point!r}")
+    return arr
 
 
 def _vector6(v, name) -> np.ndarray:
@@ -346,6 +357,12 @@ def assemble(robot, pose, *, curvature_bc: bool = True) -> Assembly:
     loads, rigid constraints, dof map. ``curvature_bc``: impose kx = 0 on curvature-18 links
     at joints that transmit no torque about the beam axis (see :mod:`pkm_ked.elements.beam`).
     """
+    fp = getattr(pose, "robot_fingerprint", "")
+    if fp and fp != robot.geometry_fingerprint:
+        raise SolverError(f"the pose was solved for another robot geometry (pose of "
+                          f"{pose.robot_name!r}, fingerprint {fp}; robot {robot.name!r}, "
+                          f"{robot.geometry_fingerprint}): its loops do not close for this robot; "
+                          "solve the pose with this robot: robot.pose(**coords)")
     platform, M_p, Fg_p = _platform(robot, pose)
     limbs = []
     dof = 6

@@ -7,6 +7,7 @@ a message and exit code 2, never as a traceback.
 from __future__ import annotations
 
 import os
+import sys
 from functools import wraps
 
 import typer
@@ -31,6 +32,10 @@ def friendly(func):
             raise typer.Exit(code=2)
         except (typer.Exit, typer.Abort, KeyboardInterrupt):
             raise
+        except BrokenPipeError:  # the reader (| head) went away: not an error of ours
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+            raise typer.Exit(code=0)
         except Exception as err:  # a bug, not the user's error: say so, without a traceback
             if os.environ.get("PKM_KED_DEBUG"):
                 raise

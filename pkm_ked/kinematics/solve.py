@@ -73,7 +73,7 @@ def validate_coords(robot: Robot, coords: Mapping[str, float] | None, check_rang
                     f"coordinate {c.name} = {_fmt(c.name, c.kind, v)} is outside its range "
                     f"[{_fmt(c.name, c.kind, c.lower)}, {_fmt(c.name, c.kind, c.upper)}]",
                     constraint=f"{c.lower:.6g} <= {c.name} <= {c.upper:.6g}", pose=values,
-                    hint="pass check_range=False to solve outside the declared range")
+                    hint="solve outside the declared range with check_range=False (CLI: --no-check-range)")
     return np.array([values[c.name] for c in ps.independent]), values
 
 
@@ -310,7 +310,7 @@ def _build_pose(spec: RobotSpec, ind: np.ndarray, values: dict, x: np.ndarray, e
                 independent=dict(values), p_base_platform=ev.p.copy(), R_base_platform=ev.R.copy(),
                 p_base_reference=ev.p + ev.R @ robot.platform.reference_point,
                 limbs=tuple(limbs), closure_residual=float(np.max(np.abs(ev.F), initial=0.0)),
-                branch=branch_text(spec, limbs))
+                branch=branch_text(spec, limbs), robot_fingerprint=robot.geometry_fingerprint)
 
 
 def solve_pose(robot: Robot, coords: Mapping[str, float] | None = None, *, check_range: bool = True,

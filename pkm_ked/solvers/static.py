@@ -18,14 +18,10 @@ from scipy.sparse.linalg import splu
 from ..assembly import Assembly, assemble, reduce
 from ..assembly.dofs import move_wrench
 from ..errors import SolverError
+from ..tolerances import tolerances as _tol
 from ..results import RESIDUAL_LENGTH_M, BodyResidual, LimbNodes, Reaction, StaticResult
 
 __all__ = ["solve_static", "solve_load", "load_vector", "reactions_from", "body_equilibrium"]
-
-#: a solution whose worst body residual exceeds this fraction of the load scale is rejected
-#: (an ill-conditioned system). Round-off alone gives ~1e-13 for ordinary meshes; it grows
-#: like the condition number, ~n^4 for n elements per link (1e-7 measured at n = 400).
-REJECT_REL = 1e-4
 
 
 def load_vector(asm: Assembly, *, gravity=True, wrench=None, point=None) -> np.ndarray:
@@ -148,7 +144,7 @@ def solve_load(asm: Assembly, F, system=None) -> StaticResult:
         if not np.all(np.isfinite(x)):
             raise SolverError("the static solution is not finite; check the robot's springs and "
                               "sections for extreme values")
-    if scale > 0 and worst > REJECT_REL * scale:
+    if scale > 0 and worst > _tol.reject_unbalanced_rel * scale:
         bad = max(bodies.values(), key=lambda b: b.norm)
         raise SolverError(f"the static solution does not balance body {bad.key!r}: residual "
                           f"{bad.norm:.3g} N against loads of {scale:.3g} N (an ill-conditioned "

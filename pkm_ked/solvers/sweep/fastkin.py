@@ -211,7 +211,7 @@ def evaluate_fast(fs: FastSpec, ind: list, x: list, jac: bool, plan: bool = True
         r_arm = mv(R, lf["p_po"])
         p_E, R_E = pp[-1], Rp[-1]
         jd_c = lf["joints"][-1]
-        r0, r3, r1 = ls.r_offset, ls.r_offset + 3, ls.r_offset + ls.n_closure
+        r0, r3 = ls.r_offset, ls.r_offset + 3
         for i in range(3):
             F[r0 + i] = sub(p_E[i], add(p[i], r_arm[i]))
         C = None
