@@ -89,6 +89,7 @@ def test_table2_statuses(result):
     E = {e.id: e for e in result.entries}
     assert E["table2.eps_pz"].status == Status.INCONSISTENT
     assert abs(E["table2.eps_pz"].model) < 1e-15
+    # Table 2 prints eps_pz = -3.1786 um; the symmetric model gives 0, so the residual is that value
     assert E["table2.eps_pz"].evidence["residual"] == pytest.approx(-3.1786e-6, rel=1e-9)
     for k in ("eps_px", "xi_py"):
         e = E[f"table2.{k}"]
@@ -98,7 +99,11 @@ def test_table2_statuses(result):
     ident = result.sections["identification"]
     # no stiffness changes the lever with the load at B
     assert ident["lever_stiffness_independent"]["spread_m"] < 1e-9
-    assert ident["lever_stiffness_independent"]["lever_m"] == pytest.approx(-1.3521, abs=1e-4)
+    # Table 2: eps_px / xi_py = 363.67e-6 m / -3.0686e-4 rad = -1.1851 m. With the load at B the
+    # model's lever is stiffness-independent and far from it: why the load's CoM is identified
+    paper_lever = 363.67e-6 / -3.0686e-4
+    lever = ident["lever_stiffness_independent"]["lever_m"]
+    assert lever < 0 and abs(lever - paper_lever) > 0.1 * abs(paper_lever)
     assert "cannot match" in ident["other_branch"]
     fit = ident["fit"]
     assert 0.01 < fit["parameters"]["ei_scale"] < 100

@@ -152,7 +152,10 @@ def run_polishing(*, out_dir: Path | None = None, figures: bool = True, robot_fi
     entries = [
         Entry(id="polishing.F_gri", paper=20e3 * math.pi * 0.010**2 / 4.0, model=float(np.linalg.norm(load["F_gri_N"])),
               status=Status.NOT_REPRODUCED, unit="N", label="polishing force P_gri pi D_tool^2 / 4 (Eq. (4))",
-              evidence={"why": "Eq. (4), P_gri and D_tool of table2.csv; the force the solve applies at N","paper": "Eq. (4) with Table II: P_gri = 20 kPa, D_tool = 10 mm (read from table2.csv)",
+              evidence={"why": "an input check, not an independent prediction: Eq. (4) on P_gri and D_tool as "
+                                "the library reads them from table2.csv (units kPa, mm), against the "
+                                "validation notes' 1.5708 N; the force is the one the solve applies at N",
+                        "paper": "Eq. (4) with Table II: P_gri = 20 kPa, D_tool = 10 mm (read from table2.csv)",
                         "model": "the force the solve applies at N, along -e_z8",
                         "point_N_base_m": load["p_N_base_m"], "direction_e_z8": load["e_z8"]}),
         Entry(id="polishing.serial_weight", paper=137.661 * G, model=payload_mass * g, status=Status.NOT_REPRODUCED,
