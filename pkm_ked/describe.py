@@ -78,7 +78,7 @@ def describe_robot(robot: Robot) -> str:
                     axis += f" then {[float(a) for a in j.axis2]}"
             lines.append(f"    joint {j.key} [{j.type}]{axis}"
                          + (f" ({', '.join(flags)})" if flags else "")
-                         + f"; springs in {j.spring_frame} frame: {_spring_text(j)}")
+                         + f"; springs in {'intermediate' if j.type == 'U' else j.spring_frame} frame: {_spring_text(j)}")
             if k < len(limb.links):
                 link = limb.links[k]
                 if isinstance(link, ElasticLink):

@@ -334,30 +334,19 @@ def test_sweep_equals_single_pose(name):
         assert v <= SWEEP_TOL, (k, v)
 
 
-# ------------------------------------------------------------------ library problems found
+# ------------------------------------------------------------------ a problem these files found
 
-@pytest.mark.xfail(strict=True, reason=(
-    "pkm_ked/kinematics/state.py::_joint_states puts a U joint's springs in its intermediate "
-    "frame (R_mid) whatever Joint.spring_frame says, and the loader (topology/schema.py) "
-    "accepts spring_frame: parent on a U joint without a word: the key is silently ignored "
-    "(and pkm-ked check / describe_robot prints 'springs in child frame' for U joints, which "
-    "is not the frame used). Fix: reject spring_frame on U joints in the consistency checks "
-    "(or honour it), and have describe name the intermediate frame."))
-def test_u_joint_spring_frame_is_not_silently_ignored():
+def test_u_joint_spring_frame_is_rejected_not_ignored():
+    """A U joint's springs act in its intermediate frame (pkm_ked.pose.JointState): a
+    spring_frame key on a U joint would be silently ignored, so the loader rejects it."""
     from pkm_ked.errors import ModelError
 
     text = (ROBOTS / "hexapod_6ups.yaml").read_text()
     old = "          springs: {tx: 280 N/um, ty: 330 N/um, tz: 330 N/um, rz: 20 MN*m/rad}"
     assert text.count(old) == 2
     text = text.replace(old, "          spring_frame: parent\n" + old)
-    try:
-        robot = pk.load_robot(text)
-    except ModelError:
-        return  # rejected: fine
-    base = pk.load_robot(ROBOTS / "hexapod_6ups.yaml")
-    coords = dict(x=0.02, c=0.03)
-    j_parent = robot.pose(**coords).joint("leg1.U")
-    j_child = base.pose(**coords).joint("leg1.U")
-    # honoured: the spring frame is the parent frame, not the child's default
-    assert np.allclose(j_parent.R_base_spring, j_parent.R_base_parent)
-    assert not np.allclose(j_parent.R_base_spring, j_child.R_base_spring)
+    with pytest.raises(ModelError) as info:
+        pk.load_robot(text)
+    assert len(info.value.issues) == 2
+    assert all(i.path.endswith("joint.spring_frame") and i.line is not None for i in info.value.issues)
+    assert "intermediate frame" in str(info.value)

@@ -127,7 +127,7 @@ class _Builder:
         return Joint(name=j.name, key=f"{limb}.{j.name}", type=j.type, origin=_origin(j.origin),
                      axis=None if j.axis is None else np.array(j.axis, dtype=float),
                      axis2=None if j.axis2 is None else np.array(j.axis2, dtype=float),
-                     actuated=j.actuated, springs=spring_set(j), spring_frame=j.spring_frame,
+                     actuated=j.actuated, springs=spring_set(j), spring_frame=j.spring_frame or "child",
                      initial=tuple(j.initial))
 
     def limb(self, fl: FlatLimb) -> Limb:

@@ -88,6 +88,12 @@ def _joint(doc: Document, j: FlatJoint, closing: bool) -> list[ModelIssue]:
             out.append(doc.issue(j.path + (j.axis_keys[1],), "the two axes of a U joint must be "
                                  "perpendicular", expected=f"an axis other than ±{list(j.axis)}",
                                  got=repr(list(j.axis2))))
+    if j.type == "U" and j.spring_frame is not None:
+        out.append(doc.issue(j.path + ("spring_frame",), "spring_frame does not apply to a U joint: "
+                             "its springs act in its intermediate frame (after the first rotation, "
+                             "where both axes are coordinate axes)", expected="no spring_frame key",
+                             got=f"spring_frame: {j.spring_frame}", hint="remove spring_frame; give "
+                             "the springs in the intermediate frame"))
     if j.actuated and closing:
         out.append(doc.issue(j.path + ("actuated",), "the closing joint cannot be actuated",
                              expected="actuated: false on the last joint of a chain", got="true"))

@@ -29,7 +29,7 @@ class FlatJoint:
     axis2: tuple | None
     actuated: bool
     springs: S.Springs
-    spring_frame: str
+    spring_frame: str | None  # None: not given (child; a U joint's intermediate frame)
     initial: tuple
     path: tuple
     springs_path: tuple
@@ -143,7 +143,7 @@ def _flat_items(chain: list[S.ChainItem], path: tuple) -> list:
             offset = tuple(j.offset * c for c in j.axis)
             items.append(FlatJoint(
                 name=j.name, type="U", origin=S.OriginSpec(xyz=offset), axis=j.axis2,
-                axis2=j.axis3, actuated=False, springs=j.springs, spring_frame=j.spring_frame,
+                axis2=j.axis3, actuated=False, springs=j.springs, spring_frame=None,
                 initial=init[1:], path=jp, springs_path=jp + ("springs",),
                 axis_keys=("axis2", "axis3")))
             continue

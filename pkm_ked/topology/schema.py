@@ -317,7 +317,8 @@ class JointBase(Base):
     name: str
     origin: OriginSpec = OriginSpec()
     springs: Springs = Springs()
-    spring_frame: Literal["child", "parent"] = "child"
+    #: child (default) or parent; a U joint's springs always act in its intermediate frame
+    spring_frame: Literal["child", "parent"] | None = None
 
 
 class JointP(JointBase):
@@ -372,7 +373,8 @@ class JointCompositeS(Base):
     link: LinkSpec
     springs: Springs = Springs()
     springs_R: Springs = Springs()
-    spring_frame: Literal["child", "parent"] = "child"
+    #: the frame of springs_R (the revolute part); the Hooke part's act in its intermediate frame
+    spring_frame: Literal["child", "parent"] | None = None
     #: (R angle, U q1, U q2), rad
     initial: Vec3Angle | None = None
 
