@@ -47,6 +47,7 @@ import numpy as np
 
 from .elements.sections import Section
 from .material import Material
+from .rotations import euler_matrix
 
 __all__ = [
     "JOINT_TYPES",
@@ -91,13 +92,7 @@ class Origin:
     @property
     def R(self) -> np.ndarray:
         """Rotation matrix Rz(yaw) Ry(pitch) Rx(roll), (3, 3)."""
-        r, p, y = self.rpy
-        cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
-        return np.array([
-            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-            [-sp, cp * sr, cp * cr],
-        ])
+        return euler_matrix("XYZ", self.rpy)
 
     @property
     def T(self) -> np.ndarray:

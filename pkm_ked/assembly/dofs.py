@@ -24,16 +24,12 @@ from typing import Literal
 
 import numpy as np
 
+from ..rotations import hat
+
 __all__ = ["Body", "hat", "rigid_map", "point_map", "move_wrench", "NODE_TOL_M"]
 
 #: a point within this distance (m) of a node is that node
 NODE_TOL_M = 1e-9
-
-
-def hat(w) -> np.ndarray:
-    """Skew matrix [w]x (3, 3) with [w]x v = w x v."""
-    w = np.asarray(w, dtype=float)
-    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
 
 
 def rigid_map(p, p_n) -> np.ndarray:

@@ -13,7 +13,8 @@ import numpy as np
 from .. import units as U
 from ..errors import ModelIssue
 from . import schema as S
-from .expand import FlatJoint, FlatLimb, FlatLink, _rpy_matrix, free_directions
+from ..rotations import euler_matrix
+from .expand import FlatJoint, FlatLimb, FlatLink, free_directions
 from .yaml_io import Document
 
 __all__ = ["check", "CLOSURE_EQUATIONS", "element_kinds"]
@@ -272,7 +273,7 @@ def _reach(doc: Document, spec: S.RobotFile, limbs: list[FlatLimb], values: dict
         joints = limb.joints
         if any(j.type == "P" for j in joints) or limb.path in seen:
             continue
-        R0 = _rpy_matrix(limb.mount.rpy)
+        R0 = euler_matrix("XYZ", limb.mount.rpy)
         start = np.asarray(limb.mount.xyz) + R0 @ np.asarray(joints[0].origin.xyz)
         reach = sum(float(np.linalg.norm(j.origin.xyz)) for j in joints[1:])
         need = float(np.linalg.norm(p_home - start)) - float(np.linalg.norm(

@@ -7,15 +7,16 @@ R joint ``<name>_R``, its short link and a U joint ``<name>`` placed ``offset`` 
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..rotations import euler_from_matrix, euler_matrix, rot_z
+
 from . import schema as S
 
 __all__ = ["FlatJoint", "FlatLink", "FlatLimb", "expand_limbs", "free_directions",
-           "rz", "rpy_from_matrix", "rotate_origin_z"]
+           "rotate_origin_z"]
 
 
 @dataclass
@@ -64,33 +65,13 @@ class FlatLimb:
         return [i for i in self.items if isinstance(i, FlatLink)]
 
 
-def rz(a: float) -> np.ndarray:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-def _rpy_matrix(rpy) -> np.ndarray:
-    r, p, y = rpy
-    Rx = np.array([[1, 0, 0], [0, math.cos(r), -math.sin(r)], [0, math.sin(r), math.cos(r)]])
-    Ry = np.array([[math.cos(p), 0, math.sin(p)], [0, 1, 0], [-math.sin(p), 0, math.cos(p)]])
-    return rz(y) @ Ry @ Rx
-
-
-def rpy_from_matrix(R: np.ndarray) -> tuple[float, float, float]:
-    """URDF roll, pitch, yaw of R = Rz(yaw) Ry(pitch) Rx(roll)."""
-    pitch = math.atan2(-R[2, 0], math.hypot(R[0, 0], R[1, 0]))
-    if abs(math.cos(pitch)) < 1e-12:  # gimbal lock: put everything into yaw
-        return 0.0, pitch, math.atan2(-R[0, 1], R[1, 1])
-    return math.atan2(R[2, 1], R[2, 2]), pitch, math.atan2(R[1, 0], R[0, 0])
-
-
 def rotate_origin_z(o: S.OriginSpec, a: float) -> S.OriginSpec:
     """``o`` premultiplied by a rotation ``a`` (rad) about z: xyz and orientation."""
-    xyz = tuple(float(v) for v in rz(a) @ np.asarray(o.xyz))
+    xyz = tuple(float(v) for v in rot_z(a) @ np.asarray(o.xyz))
     if o.rpy[0] == 0.0 and o.rpy[1] == 0.0:
         rpy = (0.0, 0.0, o.rpy[2] + a)  # exact for the common case
     else:
-        rpy = rpy_from_matrix(rz(a) @ _rpy_matrix(o.rpy))
+        rpy = tuple(float(v) for v in euler_from_matrix("XYZ", rot_z(a) @ euler_matrix("XYZ", o.rpy)))
     return S.OriginSpec(xyz=xyz, rpy=rpy)
 
 
