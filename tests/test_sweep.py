@@ -2,9 +2,8 @@
 unreachable poses, the reduced modal model, netCDF round trip, maps, local processes.
 
 The batched-vs-loop comparison runs at 100 random reachable poses of the Sprint Z3 and 20 of
-the polishing robot in the quick tests, 1,000 of the Sprint Z3 and 250 of the polishing
-robot in the slow ones (the per-pose reference loop costs ~0.1 s a pose for the 3-PRS and
-~0.3 s for the polishing robot)."""
+the polishing robot in the quick tests, 1,000 of each in the slow ones (the per-pose
+reference loop costs ~0.04 s a pose for the 3-PRS and ~0.1 s for the polishing robot)."""
 
 from __future__ import annotations
 
@@ -85,13 +84,10 @@ def test_batched_equals_loop_polishing(polish):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name,n", [("z3", 1000), ("polish", 250)])
+@pytest.mark.parametrize("name,n", [("z3", 1000), ("polish", 1000)])
 def test_batched_equals_loop_1000(name, n, request):
-    """1,000 poses of the Sprint Z3 (the robot of the fast, condense-once lane path). The
-    polishing robot's limbs are condensed per pose by the same code as the single-pose
-    reference (only its loop closure and the stacking differ), so 250 poses (its per-pose
-    reference loop costs ~0.3 s a pose) already sample its workspace densely; the quick test
-    covers 20 more."""
+    """1,000 random reachable poses of each robot: the Sprint Z3 takes the fast,
+    condense-once lane path; the polishing robot's limbs are re-condensed per pose."""
     robot = request.getfixturevalue(name)
     w = _compare(robot, n, 31, with_modes=False)
     assert w["u"] <= REL and w["r"] <= REL and w["K"] <= REL, w
