@@ -61,7 +61,8 @@ source:
       assembly branch: carriage between the base plane and the platform. At home
       (p_z = 875 mm, theta = psi = 0) |C_i B_i| = l gives d = 0.875 - sqrt(0.55^2 - 0.1^2)
       = 0.33417 m; the other branch, d = 0.875 + 0.54083 = 1.41583 m, puts the carriage
-      above the platform. The paper does not say which; the lower one is the Sprint Z3's.
+      above the platform. The paper does not say which; the identification of Table 2
+      (validation/sprint_z3/REPORT.md) finds only this branch can reach its eps_px.
   - path: limbs[0].chain[2].joint.initial
     value: -10.48 deg
     reason: >-
