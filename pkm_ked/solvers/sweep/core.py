@@ -191,6 +191,48 @@ def _stack(items: list[LimbCondensed], N: int, idx: np.ndarray, template: LimbCo
     return {n: arr(n) for n in ("K_w", "f0", "H", "E", "M_bb", "omega2", "M_eb")}
 
 
+#: re-condense the limbs that are not pose-invariant batched (False: the per-pose loop)
+BATCHED_RECONDENSE = True
+
+
+def _recondensed(plan: SweepPlan, lp: LimbPlan, bp: BatchPoses, ok: np.ndarray):
+    """The per-pose condensations of a limb that is not pose-invariant, batched
+    (:func:`.batch_recondense.recondense_batch`); the poses it leaves (another structure than
+    the reference, a factorization it cannot do batched) go through :func:`_per_pose_condensed`.
+    Same return values as that."""
+    from .batch_recondense import FIELDS, recondense_batch
+
+    rows = np.flatnonzero(ok)
+    if rows.size == 0 or not BATCHED_RECONDENSE:
+        return _per_pose_condensed(plan, lp, bp, ok)
+    try:
+        data, done, _ = recondense_batch(plan.robot, lp.index, bp, rows,
+                                         modes="frequencies" in plan.outputs, n_modes=lp.n_modes)
+    except SolverError:
+        return _per_pose_condensed(plan, lp, bp, ok)
+    rest = np.zeros_like(ok)
+    rest[rows[~done]] = True
+    N = bp.n
+    out = {}
+    for f in FIELDS:
+        a = np.full((N,) + data[f].shape[1:], np.nan)
+        a[rows[done]] = data[f][done]
+        out[f] = a
+    if not rest.any():
+        return out, np.zeros(0, dtype=int)
+    c, failed = _per_pose_condensed(plan, lp, bp, rest)
+    if c is not None:
+        got = rest.copy()
+        got[failed] = False
+        for f in FIELDS:
+            if c[f].shape[1:] != out[f].shape[1:]:  # pragma: no cover - same truncation both ways
+                return _per_pose_condensed(plan, lp, bp, ok)
+            out[f][got] = c[f][got]
+    if not done.any() and c is None:
+        return None, failed
+    return out, failed
+
+
 def _per_pose_condensed(plan: SweepPlan, lp: LimbPlan, bp: BatchPoses, ok: np.ndarray):
     robot = plan.robot
     limb = robot.limbs[lp.index]
@@ -323,7 +365,7 @@ def solve_chunk(plan: SweepPlan, ind: np.ndarray) -> dict:
             cond.append({n: np.broadcast_to(getattr(c, n), (N,) + getattr(c, n).shape)
                          for n in ("K_w", "f0", "H", "E", "M_bb", "omega2", "M_eb")})
         else:
-            c, failed = _per_pose_condensed(plan, lp, bp, ok)
+            c, failed = _recondensed(plan, lp, bp, ok)
             if failed.size:
                 status[failed] = 2
                 ok = status == 0
