@@ -7,8 +7,10 @@ Per chunk of N poses (a leading batch axis everywhere):
 2. every limb condensed in its own frame onto its platform interface
    (:mod:`.batch_limbs`): a *pose-invariant* limb (its condensed data equal at three
    reference poses — detected by :func:`make_plan`, once per sweep) reuses the condensation
-   made at the home pose, only rotated; any other limb is rebuilt with
-   :func:`pkm_ked.assembly.assemble_limb` and condensed at each pose;
+   made at the home pose, only rotated; any other limb (a UPS leg: its internal geometry
+   changes with the pose) is re-condensed at every pose, batched over the chunk
+   (:mod:`.batch_recondense`), with the per-pose :func:`pkm_ked.assembly.assemble_limb`
+   path as the fallback for a pose whose structure differs from the reference;
 3. per pose, batched: the Cartesian stiffness K = sum_l P_l^T K_w,l P_l
    (P_l = blockdiag(R_L, R_L)^T rigid_map(B_l, p_ref)), the platform displacement under the
    weights K u = F_platform - sum_l P_l^T f0_l g_l (g_l the gravity in limb l's frame), every
