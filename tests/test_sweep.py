@@ -12,15 +12,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pkm_ked.condense import cartesian_stiffness
 from pkm_ked.kinematics import solve_pose
 from pkm_ked.results_xr import load_dataset, save_dataset
-from pkm_ked.solvers.modal import modes
 from pkm_ked.solvers.static import solve_static
 from pkm_ked.solvers.sweep import grid_poses, make_plan, solve_chunk, sweep
 from pkm_ked.solvers.sweep.batch_kinematics import solve_batch
 from pkm_ked.solvers.sweep.reduced import reduced_frequency_error, working_plane
 from pkm_ked.topology import load_robot
+
+from sweep_helpers import loop_differences, random_ind
 
 ROBOTS = Path(__file__).resolve().parents[1] / "robots"
 REL = 1e-10
@@ -36,39 +36,13 @@ def polish():
     return load_robot(str(ROBOTS / "polishing_5dof.yaml"))
 
 
-def _random_ind(robot, n, seed):
-    rng = np.random.default_rng(seed)
-    return np.column_stack([rng.uniform(c.lower, c.upper, n) for c in robot.pose_spec.independent])
-
-
 def _compare(robot, n, seed, with_modes):
-    ind = _random_ind(robot, n, seed)
+    ind = random_ind(robot, n, seed)
     outputs = ("displacement", "reactions", "stiffness") + (("frequencies",) if with_modes else ())
     plan = make_plan(robot, outputs, 6)
     out = solve_chunk(plan, ind)
     assert np.all(out["status"] == 0)
-    names = [c.name for c in robot.pose_spec.independent]
-    worst = {"u": 0.0, "r": 0.0, "K": 0.0, "f": 0.0}
-    for i in range(n):
-        pose = solve_pose(robot, dict(zip(names, ind[i])))
-        s = solve_static(robot, pose)
-        u = s.platform_displacement
-        # translations and rotations on their own scales
-        for sl in (slice(0, 3), slice(3, 6)):
-            worst["u"] = max(worst["u"], np.max(np.abs(out["displacement"][i, sl] - u[sl])) / np.max(np.abs(u[sl])))
-        W = np.array([s.reactions[k].wrench for k in plan.joint_keys])
-        Wj = np.array([np.concatenate([s.reactions[k].force_local, s.reactions[k].moment_local])
-                       for k in plan.joint_keys])
-        for a, b in ((out["reaction_base"][i], W), (out["reaction_joint"][i], Wj)):
-            for sl in (slice(0, 3), slice(3, 6)):
-                scale = max(np.max(np.abs(W[:, sl])), 1e-300)
-                worst["r"] = max(worst["r"], np.max(np.abs(a[:, sl] - b[:, sl])) / scale)
-        K = cartesian_stiffness(robot, pose)
-        worst["K"] = max(worst["K"], np.max(np.abs(out["stiffness"][i] - K)) / np.max(np.abs(K)))
-        if with_modes:
-            f = modes(robot, pose, 6).frequencies_hz
-            worst["f"] = max(worst["f"], np.max(np.abs(out["frequencies"][i] - f) / f))
-    return worst
+    return loop_differences(robot, plan, out, ind, with_modes)
 
 
 def test_batched_equals_loop_sprint_z3(z3):
@@ -100,7 +74,7 @@ def test_invariance_detection(z3, polish):
 
 def test_batch_kinematics_matches_solve_pose(z3, polish):
     for robot in (z3, polish):
-        ind = _random_ind(robot, 30, 5)
+        ind = random_ind(robot, 30, 5)
         bp = solve_batch(robot, ind)
         assert bp.reached.all()
         names = [c.name for c in robot.pose_spec.independent]
@@ -219,7 +193,7 @@ def test_lane_kinematics_equals_stacked(name, request, monkeypatch):
     from pkm_ked.solvers.sweep import fastkin
 
     robot = request.getfixturevalue(name)
-    ind = _random_ind(robot, 200, 41)
+    ind = random_ind(robot, 200, 41)
     a = solve_batch(robot, ind)
     monkeypatch.setattr(fastkin, "ENABLED", False)
     b = solve_batch(robot, ind)
@@ -236,7 +210,7 @@ def test_lane_chunk_equals_stacked(z3, monkeypatch):
     unreachable poses included."""
     from pkm_ked.solvers.sweep import fastkin
 
-    ind = np.vstack([_random_ind(z3, 300, 43), [[0.3, np.radians(170.0), 0.875]]])
+    ind = np.vstack([random_ind(z3, 300, 43), [[0.3, np.radians(170.0), 0.875]]])
     for modal, cb in (("full", None), ("reduced", 6)):
         plan = make_plan(z3, ("displacement", "reactions", "stiffness", "frequencies"), 6, modal=modal,
                          cb_modes=cb)

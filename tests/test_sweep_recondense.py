@@ -13,21 +13,15 @@ import pkm_ked.solvers.sweep.batch_recondense as brc
 import pkm_ked.solvers.sweep.core as core
 from pkm_ked.assembly import assemble_limb
 from pkm_ked.assembly.dofs import Body
-from pkm_ked.condense import cartesian_stiffness
-from pkm_ked.kinematics import solve_pose
-from pkm_ked.solvers.static import solve_static
 from pkm_ked.solvers.sweep import make_plan, solve_chunk
 from pkm_ked.solvers.sweep.batch_kinematics import solve_batch
 from pkm_ked.solvers.sweep.batch_limbs import condense_limb
 from pkm_ked.topology import load_robot
 
+from sweep_helpers import loop_differences, random_ind
+
 ROBOTS = Path(__file__).resolve().parents[1] / "robots"
 REL = 1e-10
-
-
-def _random_ind(robot, n, seed):
-    rng = np.random.default_rng(seed)
-    return np.column_stack([rng.uniform(c.lower, c.upper, n) for c in robot.pose_spec.independent])
 
 
 @pytest.fixture(scope="module")
@@ -51,7 +45,7 @@ def _per_pose(robot, bp, k, i, modes):
 
 
 def _check_robot(robot, n, seed):
-    bp = solve_batch(robot, _random_ind(robot, n, seed))
+    bp = solve_batch(robot, random_ind(robot, n, seed))
     rows = np.flatnonzero(bp.reached)
     assert rows.size == n
     for k, limb in enumerate(robot.limbs):
@@ -82,7 +76,7 @@ def test_batched_recondense_equals_per_pose_hexapod(hexapod):
 
 
 def test_batched_recondense_no_modes_and_truncation(polish):
-    bp = solve_batch(polish, _random_ind(polish, 5, 23))
+    bp = solve_batch(polish, random_ind(polish, 5, 23))
     rows = np.arange(5)
     for k in range(len(polish.limbs)):
         d0, done, _ = brc.recondense_batch(polish, k, bp, rows, modes=False, n_modes=None)
@@ -107,27 +101,11 @@ def test_sweep_batched_recondense_equals_solve_static(polish, monkeypatch):
 
     monkeypatch.setattr(core, "_per_pose_condensed", no_loop)
     n = 20
-    ind = _random_ind(polish, n, 24)
+    ind = random_ind(polish, n, 24)
     out = solve_chunk(plan, ind)
     assert np.all(out["status"] == 0)
     monkeypatch.undo()
-    names = [c.name for c in polish.pose_spec.independent]
-    worst = {"u": 0.0, "r": 0.0, "K": 0.0}
-    for i in range(n):
-        pose = solve_pose(polish, dict(zip(names, ind[i])))
-        s = solve_static(polish, pose)
-        u = s.platform_displacement
-        for sl in (slice(0, 3), slice(3, 6)):
-            worst["u"] = max(worst["u"], np.max(np.abs(out["displacement"][i, sl] - u[sl])) / np.max(np.abs(u[sl])))
-        W = np.array([s.reactions[k].wrench for k in plan.joint_keys])
-        Wj = np.array([np.concatenate([s.reactions[k].force_local, s.reactions[k].moment_local])
-                       for k in plan.joint_keys])
-        for a, b in ((out["reaction_base"][i], W), (out["reaction_joint"][i], Wj)):
-            for sl in (slice(0, 3), slice(3, 6)):
-                scale = max(np.max(np.abs(W[:, sl])), 1e-300)
-                worst["r"] = max(worst["r"], np.max(np.abs(a[:, sl] - b[:, sl])) / scale)
-        K = cartesian_stiffness(polish, pose)
-        worst["K"] = max(worst["K"], np.max(np.abs(out["stiffness"][i] - K)) / np.max(np.abs(K)))
+    worst = loop_differences(polish, plan, out, ind)
     assert max(worst.values()) <= REL, worst
 
 
@@ -135,7 +113,7 @@ def test_fallback_poses_go_through_the_per_pose_path(polish, monkeypatch):
     """Poses the batched path leaves are condensed per pose and merged in place."""
     outputs = ("displacement", "reactions", "stiffness", "frequencies")
     plan = make_plan(polish, outputs, 6)
-    ind = _random_ind(polish, 8, 25)
+    ind = random_ind(polish, 8, 25)
     ref = solve_chunk(plan, ind)
     monkeypatch.setattr(core, "BATCHED_RECONDENSE", False)
     loop = solve_chunk(plan, ind)
