@@ -14,7 +14,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from pkm_ked.audit import (Load, ReactionTable, audit_reactions, audit_readings,
+from pkm_ked.audit import (audit_reactions, audit_readings,
                            determinate_reactions, platform_load, read_reaction_table,
                            table_from_reactions)
 from pkm_ked.topology import load_robot

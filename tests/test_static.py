@@ -24,7 +24,7 @@ import json
 import numpy as np
 import pytest
 
-from asm_fixtures import BOX, STEEL, Payload, pose_3prs, random_poses, rigid_statics_3prs, robot_3prs
+from asm_fixtures import Payload, pose_3prs, random_poses, rigid_statics_3prs, robot_3prs
 from pkm_ked.assembly import assemble, reduce
 from pkm_ked.condense import cartesian_stiffness, guyan, platform_stiffness
 from pkm_ked.elements import sections
