@@ -8,6 +8,7 @@ from typing import Optional
 import typer
 
 from . import friendly, pose_coords
+from ..kinematics import solve_pose
 
 __all__ = ["register"]
 
@@ -31,6 +32,7 @@ def register(app: typer.Typer) -> None:
     def export(
         file: Path = typer.Argument(..., help="robot file (YAML)"),
         pose: str = typer.Option("", "--pose", help="independent pose coordinates, e.g. psi=0,theta=10deg,p_z=875mm"),
+        check_range: bool = typer.Option(True, help="reject coordinates outside the file's ranges"),
         urdf: Optional[Path] = typer.Option(None, "--urdf", help="spanning-tree URDF; writes .closures.yaml, "
                                             ".joint_values.yaml and <stem>_meshes/ beside it"),
         glb: Optional[Path] = typer.Option(None, "--glb", help="3D scene as binary glTF"),
@@ -44,7 +46,7 @@ def register(app: typer.Typer) -> None:
         if urdf is None and glb is None and html is None:
             raise ModelError("nothing to export", path="export", expected="at least one of --urdf, --glb, --html")
         robot = load_robot(str(file))
-        p = robot.pose(**pose_coords(robot, pose))
+        p = solve_pose(robot, pose_coords(robot, pose), check_range=check_range)
         typer.echo(f"{robot.name}: " + ", ".join(f"{k}={v:.6g}" for k, v in p.coords.items()) + " (m, rad)")
         if urdf is not None:
             from ..export import export_urdf
@@ -69,6 +71,7 @@ def register(app: typer.Typer) -> None:
     def render(
         file: Path = typer.Argument(..., help="robot file (YAML)"),
         pose: str = typer.Option("", "--pose", help="independent pose coordinates, e.g. psi=0,theta=10deg,p_z=875mm"),
+        check_range: bool = typer.Option(True, help="reject coordinates outside the file's ranges"),
         output: Path = typer.Option(..., "-o", "--output", help="PNG file to write"),
         load: str = typer.Option("none", "--load", help="gravity: draw the static deflection under gravity; none"),
         mode: Optional[int] = typer.Option(None, "--mode", min=1, help="draw mode shape N (1 = lowest)"),
@@ -91,7 +94,7 @@ def register(app: typer.Typer) -> None:
                              hint="a mode shape is drawn without a load")
         w_h = _size(size)
         robot = load_robot(str(file))
-        p = robot.pose(**pose_coords(robot, pose))
+        p = solve_pose(robot, pose_coords(robot, pose), check_range=check_range)
         field, label = None, ""
         if load == "gravity":
             from ..solvers.static import solve_static

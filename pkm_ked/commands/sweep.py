@@ -166,6 +166,7 @@ def register(app: typer.Typer) -> None:
         file: Path = typer.Argument(..., help="robot file (YAML)"),
         pose: str = typer.Option("", "--pose", help="independent pose coordinates, e.g. psi=0,theta=0,p_z=875mm"),
         n: int = typer.Option(6, "-n", help="number of modes"),
+        check_range: bool = typer.Option(True, help="reject coordinates outside the file's ranges"),
     ):
         """Print the lowest natural frequencies (Hz) at a pose."""
         from ..solvers.modal import modes as solve_modes
@@ -173,7 +174,9 @@ def register(app: typer.Typer) -> None:
 
         robot = load_robot(str(file))
         coords = parse_set(robot, [pose]) if pose.strip() else {}
-        p = robot.pose(**coords)
+        from ..kinematics import solve_pose
+
+        p = solve_pose(robot, coords, check_range=check_range)
         res = solve_modes(robot, p, n)
         typer.echo(f"robot: {robot.name}   pose: " + ", ".join(f"{k}={v:.6g}" for k, v in p.coords.items()))
         typer.echo(res.format_table())
