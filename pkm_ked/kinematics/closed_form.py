@@ -107,6 +107,16 @@ def _stroke_roots(b: float, c: float, ls: LimbSpec, what: str, constraint: str, 
     return b - s, b + s
 
 
+def _harmonic_roots(A: float, B: float, C: float, ls: LimbSpec, msg: str, constraint: str,
+                    hint: str) -> tuple[float, float]:
+    """The roots q = base ± delta of A cos q + B sin q = C; unreachable when |C| > hypot(A, B).
+    ``constraint`` is formatted with the values of |C| and hypot(A, B)."""
+    rho = float(np.hypot(A, B))
+    if rho < 1e-14 or abs(C) > rho * (1.0 + 1e-12):
+        raise _unreachable(ls, msg, constraint.format(C=abs(C), rho=rho), hint)
+    return float(np.arctan2(B, A)), float(np.arccos(np.clip(C / rho, -1.0, 1.0)))
+
+
 def _prs(ls: LimbSpec, p_A: np.ndarray) -> LimbIK:
     jP, jR, jS = ls.joints
     R_P = ls.R_mount @ jP.R_origin
@@ -143,13 +153,9 @@ def _rotate_onto(js, w: np.ndarray, v: np.ndarray, ls: LimbSpec) -> np.ndarray:
     w_perp = w - w_par
     A, B = float(a1 @ w_perp), float(a1 @ np.cross(a2, w_perp))
     C = float(a1 @ v - a1 @ w_par)
-    rho = float(np.hypot(A, B))
-    if rho < 1e-14 or abs(C) > rho * (1.0 + 1e-12):
-        raise _unreachable(ls, "the U joint cannot point the leg at the platform point",
-                           f"|a1.v - a1.w_par| = {abs(C):.4g} <= {rho:.4g} violated",
-                           "the leg direction is outside the U joint's reach")
-    base = float(np.arctan2(B, A))
-    delta = float(np.arccos(np.clip(C / rho, -1.0, 1.0)))
+    base, delta = _harmonic_roots(A, B, C, ls, "the U joint cannot point the leg at the platform point",
+                                  "|a1.v - a1.w_par| = {C:.4g} <= {rho:.4g} violated",
+                                  "the leg direction is outside the U joint's reach")
     ref = _initial(js, 2)
     cands = []
     for q2 in (base + delta, base - delta):
@@ -207,13 +213,9 @@ def _uprU(ls: LimbSpec, p_A: np.ndarray, R_A: np.ndarray) -> LimbIK:
     A = float((m - m_par) @ nvec)
     B = float(np.cross(a, m) @ nvec)
     C = float(jC.axis @ jC.axis2 - m_par @ nvec)
-    rho = float(np.hypot(A, B))
-    if rho < 1e-14 or abs(C) > rho * (1.0 + 1e-12):
-        raise _unreachable(ls, "the composite spherical joint cannot align its Hooke axes",
-                           f"|C| = {abs(C):.4g} <= {rho:.4g} violated",
-                           "the platform orientation is outside the composite joint's reach")
-    base = float(np.arctan2(B, A))
-    delta = float(np.arccos(np.clip(C / rho, -1.0, 1.0)))
+    base, delta = _harmonic_roots(A, B, C, ls, "the composite spherical joint cannot align its Hooke axes",
+                                  "|C| = {C:.4g} <= {rho:.4g} violated",
+                                  "the platform orientation is outside the composite joint's reach")
     ref = _initial(jR, 1)
     cands = [_near_angle(base + delta, None if ref is None else ref[0]),
              _near_angle(base - delta, None if ref is None else ref[0])]
