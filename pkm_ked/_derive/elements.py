@@ -108,6 +108,18 @@ def _load_vector(ndof: int, u: list, v: list, w: list) -> sp.Matrix:
     return f
 
 
+def _no_shear_forms(n: int, u: list, v: list, w: list, rx: list):
+    """K, M, f of a beam without shear from its interpolated fields: axial EA u'^2, torsion
+    GJ rx'^2, bending EI v''^2 and EI w''^2; translational, polar and (optional) rotary
+    inertia with rz = v', ry = -w'."""
+    theta_z, theta_y = _dx(v), [-e for e in _dx(w)]
+    K = _quadratic_form(n, [(E * A, _dx(u)), (G * J, _dx(rx)),
+                            (E * Iz, _dx(v, 2)), (E * Iy, _dx(w, 2))])
+    M = _quadratic_form(n, [(rho * A, u), (rho * A, v), (rho * A, w), (rho * Ip, rx),
+                            (rho * Iz_r, theta_z), (rho * Iy_r, theta_y)])
+    return K, M, _load_vector(n, u, v, w)
+
+
 def euler_bernoulli() -> ElementForms:
     """12 dof: per node (u, v, w, rx, ry, rz); node 1 then node 2.
 
@@ -119,12 +131,7 @@ def euler_bernoulli() -> ElementForms:
     rx = _field(n, linear(), (3, 9))
     v = _field(n, h3, (1, 5, 7, 11))
     w = _field(n, h3, (2, 4, 8, 10), (1, -1, 1, -1))
-    theta_z, theta_y = _dx(v), [-e for e in _dx(w)]
-    K = _quadratic_form(n, [(E * A, _dx(u)), (G * J, _dx(rx)),
-                            (E * Iz, _dx(v, 2)), (E * Iy, _dx(w, 2))])
-    M = _quadratic_form(n, [(rho * A, u), (rho * A, v), (rho * A, w), (rho * Ip, rx),
-                            (rho * Iz_r, theta_z), (rho * Iy_r, theta_y)])
-    f = _load_vector(n, u, v, w)
+    K, M, f = _no_shear_forms(n, u, v, w, rx)
     return ElementForms("euler-bernoulli", "euler_bernoulli", n, K, M, f, K_ARGS, M_ARGS, F_ARGS)
 
 
@@ -174,12 +181,7 @@ def curvature_18() -> ElementForms:
     rx = _field(n, h3, (3, 6, 12, 15))
     v = _field(n, h5, (1, 5, 8, 10, 14, 17))
     w = _field(n, h5, (2, 4, 7, 11, 13, 16), (1, -1, -1, 1, -1, -1))
-    theta_z, theta_y = _dx(v), [-e for e in _dx(w)]
-    K = _quadratic_form(n, [(E * A, _dx(u)), (G * J, _dx(rx)),
-                            (E * Iz, _dx(v, 2)), (E * Iy, _dx(w, 2))])
-    M = _quadratic_form(n, [(rho * A, u), (rho * A, v), (rho * A, w), (rho * Ip, rx),
-                            (rho * Iz_r, theta_z), (rho * Iy_r, theta_y)])
-    f = _load_vector(n, u, v, w)
+    K, M, f = _no_shear_forms(n, u, v, w, rx)
     return ElementForms("curvature-18", "curvature_18", n, K, M, f, K_ARGS, M_ARGS, F_ARGS)
 
 
