@@ -9,11 +9,12 @@ import os
 import pytest
 
 
-def require(module: str):
-    """Import and return ``module``; skip the calling test (or module, at import time) when it
-    cannot be imported, except on CI, where the import error propagates."""
+def require(module: str, load=None):
+    """Import and return ``module`` (or what ``load()`` returns, for a peer that needs its own
+    import steps); skip the calling test (or module, at import time) when it cannot be imported,
+    except on CI, where the import error propagates."""
     try:
-        return importlib.import_module(module)
+        return load() if load is not None else importlib.import_module(module)
     except Exception as exc:  # ImportError, or an OSError of a missing system library
         if os.environ.get("CI"):
             raise

@@ -31,6 +31,7 @@ import pytest
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 from fe_reference import opensees_model as fe  # noqa: E402
+from peers import require  # noqa: E402
 from fe_reference.fixed_legs import reference_model  # noqa: E402
 from fe_reference.hand_3prs import pose_3prs, robot_3prs  # noqa: E402
 
@@ -50,13 +51,7 @@ def test_openseespy_imports_on_ci():
 
 @pytest.fixture(scope="module")
 def opensees():
-    if os.environ.get("CI"):
-        return fe.import_opensees()  # no skip on CI: an import failure is a test failure
-    pytest.importorskip("openseespy")
-    try:
-        return fe.import_opensees()
-    except Exception as exc:  # pragma: no cover - a broken install outside CI
-        pytest.skip(f"openseespy does not import: {exc!r}")
+    return require("openseespy", fe.import_opensees)
 
 
 # ------------------------------------------------------------------ comparison helpers

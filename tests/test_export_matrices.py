@@ -127,3 +127,14 @@ def test_bad_damping_is_a_user_error(tmp_path):
                                  "--damping", "two"])
     assert r.exit_code == 2 and "lambda1,lambda2" in r.output and "Traceback" not in r.output
     assert not (tmp_path / "m.npz").exists()
+
+
+def test_file_damping_missing_names_the_file_and_a_command_line(tmp_path):
+    """--damping file on a file without a damping section: exit 2, the file named, and a hint
+    that is a command line (not Python arguments)."""
+    r = CliRunner().invoke(app, ["export", str(ROOT / "robots/hexapod_6ups.yaml"), "--matrices",
+                                 str(tmp_path / "m.npz"), "--damping", "file"])
+    assert r.exit_code == 2 and "Traceback" not in r.output
+    assert "hexapod_6ups.yaml" in r.output and "--damping 1e-3,1e-5" in r.output
+    assert "damping=(" not in r.output
+    assert not (tmp_path / "m.npz").exists()

@@ -31,6 +31,8 @@ from pkm_ked.results_xr import stacked
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
+from peers import require  # noqa: E402
+
 ROBOTS = Path(__file__).resolve().parents[1] / "robots"
 FILES = ["hexapod_6ups.yaml", "rps_3.yaml", "tricept.yaml"]
 CLOSURE = 1e-10
@@ -217,13 +219,8 @@ def test_hexapod_three_fold_symmetry_at_home():
 def opensees():
     from fe_reference import opensees_model as fe
 
-    if os.environ.get("CI"):
-        return fe.import_opensees()
-    pytest.importorskip("openseespy")
-    try:
-        return fe.import_opensees()
-    except Exception as exc:  # pragma: no cover - a broken install outside CI
-        pytest.skip(f"openseespy does not import: {exc!r}")
+    require("openseespy", fe.import_opensees)
+    return fe.import_opensees()
 
 
 OTHER_POSE = {

@@ -32,6 +32,8 @@ from hypothesis import strategies as st
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
+from peers import require  # noqa: E402
+
 ROBOTS = Path(__file__).resolve().parents[1] / "robots"
 TOL = 1e-6
 P_UPPER = 1.41583  # the Sprint Z3's other assembly branch: carriage above the platform
@@ -214,9 +216,7 @@ def test_reactions_do_not_depend_on_stiffness(sprint_case, springs, e, g):
 def opensees():
     from fe_reference import opensees_model as fe
 
-    if os.environ.get("CI"):
-        return fe
-    pytest.importorskip("openseespy")
+    require("openseespy", fe.import_opensees)
     return fe
 
 

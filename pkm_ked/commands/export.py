@@ -27,6 +27,20 @@ def _size(text: str) -> tuple[int, int]:
     return w, h
 
 
+def _file_damping(robot, file: Path):
+    """``--damping file``: the robot file's Rayleigh pair, or a ModelError whose hint is a
+    command line (the library's own error speaks of Python arguments)."""
+    from ..errors import ModelError
+    from ..solvers.matrices import damping_coefficients
+
+    try:
+        return damping_coefficients(robot, "file")
+    except ModelError as exc:
+        raise ModelError(exc.issues[0].message, file=str(file), path="--damping", expected=exc.expected,
+                         got=exc.got, hint="give the coefficients on the command line, e.g. "
+                         "--damping 1e-3,1e-5 (lambda1 in 1/s, lambda2 in s)") from None
+
+
 def _damping(text: str):
     """``--damping``: '' -> None, 'file', or 'lambda1,lambda2' -> a pair of floats."""
     from ..errors import ModelError
@@ -79,6 +93,8 @@ def register(app: typer.Typer) -> None:
         if load not in ("none", "gravity"):
             raise ModelError("unknown load", path="--load", expected="gravity or none", got=repr(load))
         robot = load_file(file)
+        if lam == "file":
+            lam = _file_damping(robot, file)
         p = solve_pose(robot, pose_coords(robot, pose), check_range=check_range)
         typer.echo(f"{robot.name}: " + ", ".join(f"{k}={v:.6g}" for k, v in p.coords.items()) + " (m, rad)")
         if urdf is not None:
