@@ -16,7 +16,8 @@ from .integrate import RunStats, Trajectory, integrate
 from .mechanism_file import load_slider_crank
 from .robot_bearings import RobotBearing, robot_bearings
 from .monte_carlo import SliderCrankTask, assemble, monte_carlo_samples, run_samples
-from .sampling import sample_clearance, sample_rng, sample_truncated_normal
+from .sampling import (sample_bearings, sample_clearance, sample_rng, sample_robot_clearances,
+                       sample_truncated_normal, stochastic_bearings)
 from .normal import LAWS, check_law, hunt_crossley_equivalent, hysteresis_factor, normal_force
 from .slider_crank import SliderCrank, ideal_slider_acceleration, simulate, window_stats
 from .stiffness import material_parameter, pin_in_hole_stiffness
@@ -28,5 +29,6 @@ __all__ = [
     "normal_force", "SliderCrank", "ideal_slider_acceleration", "simulate", "window_stats",
     "material_parameter", "pin_in_hole_stiffness", "RobotBearing", "robot_bearings",
     "SliderCrankTask", "assemble", "monte_carlo_samples", "run_samples", "sample_clearance",
-    "sample_rng", "sample_truncated_normal",
+    "sample_rng", "sample_truncated_normal", "sample_bearings", "sample_robot_clearances",
+    "stochastic_bearings",
 ]

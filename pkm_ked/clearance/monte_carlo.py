@@ -2,19 +2,25 @@
 
 :func:`run_samples` evaluates ``task(index, seed)`` for every sample index, serially, on local
 worker processes or on a dask cluster (``scheduler="local"`` starts a ``LocalCluster`` with
-``workers`` processes; an address or a ``Client`` uses that cluster). A task returns a dict of
-per-sample scalars and of series on a common ``time`` grid; :func:`assemble` stacks them by
-sample index into an ``xarray.Dataset`` and adds the statistics over the samples (mean, std,
-min/max envelopes and 5/50/95 percentiles of every series). A task draws its random numbers
-from :func:`.sampling.sample_rng` (seed, index): the dataset is identical for any number of
-workers and for local or dask execution.
+``workers`` processes; an address or a ``Client`` uses that cluster). Every evaluation runs
+with one BLAS thread (threadpoolctl), wherever it runs, so that no reduction is split
+differently in one place than in another. A task returns a dict of arrays per sample;
+:func:`assemble` stacks them by sample index into an ``xarray.Dataset`` and adds, for every
+series (a variable with a ``time`` dimension), the statistics over the samples: mean, std,
+min/max envelopes and percentiles (5, 50, 95 by default). A task draws its random numbers from
+:func:`.sampling.sample_rng` (seed, index): the dataset is identical for any number of workers
+and for local or dask execution.
+
+A task may describe its variables (``task.variables``: name -> (dims of one sample's value,
+units, long_name)) and extra coordinates (``task.coords``); without them a scalar is a
+per-sample value and a 1-D array a series on ``task.time``.
 
 :class:`SliderCrankTask` is the benchmark mechanism with a truncated-normal radial clearance.
 """
 
 from __future__ import annotations
 
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import as_completed
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,23 +28,38 @@ import numpy as np
 from ..errors import SolverError
 from .sampling import sample_rng, sample_truncated_normal
 
-__all__ = ["run_samples", "assemble", "monte_carlo_samples", "SliderCrankTask"]
+__all__ = ["run_samples", "assemble", "monte_carlo_samples", "SliderCrankTask", "PERCENTILES"]
+
+#: the percentiles over samples that :func:`assemble` adds for every series, %
+PERCENTILES = (5.0, 50.0, 95.0)
 
 
-def _limit_threads():  # pragma: no cover - in worker processes
-    try:
+@dataclass(frozen=True)
+class _OneThread:
+    """``task(i, seed)`` with BLAS limited to one thread during the call (in the parent as in
+    every worker: the same arithmetic everywhere)."""
+
+    task: object
+
+    def __call__(self, index: int, seed: int):
         from threadpoolctl import threadpool_limits
 
-        threadpool_limits(1)
-    except Exception:
-        pass
+        with threadpool_limits(limits=1, user_api="blas"):
+            return self.task(index, seed)
 
 
 def run_samples(task, n_samples: int, seed: int, *, workers: int = 1, scheduler=None,
                 progress=None) -> list[dict]:
-    """[task(i, seed) for i in range(n_samples)], computed where asked; ``progress(done, n)``."""
+    """[task(i, seed) for i in range(n_samples)], computed where asked; ``progress(done, n)``.
+
+    ``workers`` local processes (at most the cores available), or ``scheduler``: ``"local"``
+    (a LocalCluster of ``workers`` processes), a dask address ``tcp://HOST:PORT`` or a
+    ``dask.distributed.Client``. An interrupt ends the local workers at once."""
+    from ..solvers.sweep.executors import _clamp_workers, _Pool, _worker_setup
+
     if n_samples < 1:
         raise ValueError(f"n_samples must be >= 1, got {n_samples}")
+    call = _OneThread(task)
     out: list = [None] * n_samples
     done = 0
 
@@ -50,37 +71,39 @@ def run_samples(task, n_samples: int, seed: int, *, workers: int = 1, scheduler=
             progress(done, n_samples)
 
     if scheduler is not None:
-        _run_dask(task, n_samples, seed, workers, scheduler, got)
-    elif workers > 1 and n_samples > 1:
-        with ProcessPoolExecutor(max_workers=workers, initializer=_limit_threads) as ex:
-            futs = {ex.submit(task, i, seed): i for i in range(n_samples)}
-            for fut, i in futs.items():
-                got(i, fut.result())
+        _run_dask(call, n_samples, seed, workers, scheduler, got)
+    elif _clamp_workers(workers) > 1 and n_samples > 1:
+        with _Pool(_clamp_workers(workers), _worker_setup) as ex:
+            futs = {ex.submit(call, i, seed): i for i in range(n_samples)}
+            for fut in as_completed(futs):
+                got(futs[fut], fut.result())
     else:
         for i in range(n_samples):
-            got(i, task(i, seed))
+            got(i, call(i, seed))
     return out
 
 
-def _run_dask(task, n, seed, workers, scheduler, got):
+def _run_dask(call, n, seed, workers, scheduler, got):
     try:
-        from dask.distributed import Client, LocalCluster, as_completed
+        from dask.distributed import Client, LocalCluster, as_completed as dask_completed
     except ImportError as err:  # pragma: no cover - the optional extra
         raise SolverError("a dask scheduler was asked for but dask.distributed is not "
                           "installed (pip install 'pkm-ked[dask]')") from err
+    from ..solvers.sweep.executors import connect_scheduler
+
     cluster = None
     if isinstance(scheduler, Client):
         client = scheduler
     elif scheduler == "local":
-        cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1, processes=True,
-                               dashboard_address=None)
-        client = Client(cluster)
+        cluster = LocalCluster(n_workers=max(1, int(workers)), threads_per_worker=1,
+                               processes=True, dashboard_address=None)
+        client = Client(cluster, set_as_default=False)
     else:
-        client = Client(scheduler)
+        client = connect_scheduler(str(scheduler))
     try:
-        futs = client.map(task, list(range(n)), [seed] * n, pure=False)
+        futs = client.map(call, list(range(n)), [seed] * n, pure=False)
         index = {f.key: i for i, f in enumerate(futs)}
-        for fut in as_completed(futs):
+        for fut in dask_completed(futs, loop=client.loop):  # not the default client's loop
             got(index[fut.key], fut.result())
     finally:
         if client is not scheduler:
@@ -89,38 +112,71 @@ def _run_dask(task, n, seed, workers, scheduler, got):
             cluster.close()
 
 
-def assemble(results: list[dict], time: np.ndarray, seed: int, attrs: dict | None = None):
-    """The per-sample results as an ``xarray.Dataset`` (dims ``sample``, ``time``) with the
-    statistics over samples: ``<name>_mean``, ``_std``, ``_min``, ``_max`` and
-    ``<name>_percentile`` (dim ``percentile``: 5, 50, 95) for every series."""
+def _stat_attrs(attrs: dict, what: str) -> dict:
+    out = dict(attrs)
+    if "long_name" in out:
+        out["long_name"] = f"{what} over the samples of: {out['long_name']}"
+    return out
+
+
+def assemble(results: list[dict], time: np.ndarray, seed: int, attrs: dict | None = None, *,
+             variables: dict | None = None, coords: dict | None = None,
+             keep_series: bool = True, percentiles=PERCENTILES):
+    """The per-sample results as an ``xarray.Dataset`` (dim ``sample`` first) with, for every
+    series (a variable with a ``time`` dimension), the statistics over the samples:
+    ``<name>_mean``, ``_std`` (ddof 1; 0 for one sample), ``_min``, ``_max`` and
+    ``<name>_percentile`` (dim ``percentile`` first). ``variables``: name -> (dims, units,
+    long_name) of one sample's value (default: () for scalars, ("time",) for 1-D);
+    ``keep_series=False`` keeps the statistics of the series but not the series."""
     import xarray as xr
 
     n = len(results)
+    variables = variables or {}
+    q = np.asarray(percentiles, dtype=float)
     data = {}
-    q = np.array([5.0, 50.0, 95.0])
     for key in results[0]:
         vals = np.array([r[key] for r in results], dtype=float)
-        if vals.ndim == 1:
-            data[key] = (("sample",), vals)
+        if key in variables:
+            dims, units, long_name = variables[key]
+            va = {"units": units, "long_name": long_name} if units is not None else {
+                "long_name": long_name}
+        else:
+            dims, va = ((), {}) if vals.ndim == 1 else (("time",), {})
+        dims = tuple(dims)
+        if vals.ndim != len(dims) + 1:
+            raise SolverError(f"the Monte Carlo task's {key!r} has {vals.ndim - 1} dimensions "
+                              f"per sample, its description {dims}")
+        if "time" not in dims or keep_series:
+            data[key] = (("sample",) + dims, vals, va)
+        if "time" not in dims:
             continue
-        data[key] = (("sample", "time"), vals)
-        data[f"{key}_mean"] = (("time",), vals.mean(axis=0))
-        data[f"{key}_std"] = (("time",), vals.std(axis=0, ddof=1) if n > 1 else 0 * vals[0])
-        data[f"{key}_min"] = (("time",), vals.min(axis=0))
-        data[f"{key}_max"] = (("time",), vals.max(axis=0))
-        data[f"{key}_percentile"] = (("percentile", "time"), np.percentile(vals, q, axis=0))
-    ds = xr.Dataset(data, coords={"sample": np.arange(n), "time": np.asarray(time, float),
-                                  "percentile": q})
+        data[f"{key}_mean"] = (dims, vals.mean(axis=0), _stat_attrs(va, "mean"))
+        std = vals.std(axis=0, ddof=1) if n > 1 else np.zeros_like(vals[0])
+        data[f"{key}_std"] = (dims, std, _stat_attrs(va, "standard deviation"))
+        data[f"{key}_min"] = (dims, vals.min(axis=0), _stat_attrs(va, "minimum"))
+        data[f"{key}_max"] = (dims, vals.max(axis=0), _stat_attrs(va, "maximum"))
+        data[f"{key}_percentile"] = (("percentile",) + dims, np.percentile(vals, q, axis=0),
+                                     _stat_attrs(va, "percentiles"))
+    co = {"sample": ("sample", np.arange(n), {"units": "1", "long_name": "sample index"}),
+          "time": ("time", np.asarray(time, float), {"units": "s", "standard_name": "time",
+                                                     "long_name": "time"}),
+          "percentile": ("percentile", q, {"units": "percent",
+                                           "long_name": "percentile over the samples"})}
+    co.update(coords or {})
+    ds = xr.Dataset(data, coords=co)
     ds.attrs.update({"seed": int(seed), "n_samples": n, **(attrs or {})})
     return ds
 
 
 def monte_carlo_samples(task, n_samples: int, seed: int, *, workers: int = 1, scheduler=None,
-                        progress=None):
-    """Run ``task`` (with ``time`` and ``attrs`` attributes) and assemble the Dataset."""
+                        progress=None, keep_series: bool = True):
+    """Run ``task`` (with ``time`` and optionally ``attrs``, ``variables``, ``coords``) and
+    assemble the Dataset."""
     res = run_samples(task, n_samples, seed, workers=workers, scheduler=scheduler,
                       progress=progress)
-    return assemble(res, task.time, seed, getattr(task, "attrs", None))
+    return assemble(res, task.time, seed, getattr(task, "attrs", None),
+                    variables=getattr(task, "variables", None),
+                    coords=getattr(task, "coords", None), keep_series=keep_series)
 
 
 @dataclass(frozen=True)
@@ -146,8 +202,20 @@ class SliderCrankTask:
     @property
     def attrs(self) -> dict:
         return {"mechanism": str(self.mechanism), "radial_mean_m": self.mean,
-                "radial_std_m": self.std, "radial_truncation_m": list(self.truncation),
-                "units": "slider_acceleration m/s^2, contact_force N, radial_clearance m"}
+                "radial_std_m": self.std, "radial_truncation_m": list(self.truncation)}
+
+    @property
+    def variables(self) -> dict:
+        t = ("time",)
+        return {"radial_clearance": ((), "m", "radial clearance of the piston-pin bearing"),
+                "peak_acceleration": ((), "m s-2", "largest |slider acceleration|"),
+                "peak_contact_force": ((), "N", "largest contact force"),
+                "rms_acceleration": ((), "m s-2", "RMS slider acceleration"),
+                "contact_fraction": ((), "1", "fraction of the time in contact"),
+                "impacts": ((), "1", "number of impacts"),
+                "steps": ((), "1", "integration steps taken"),
+                "slider_acceleration": (t, "m s-2", "slider acceleration"),
+                "contact_force": (t, "N", "contact force in the piston-pin bearing")}
 
     def __call__(self, index: int, seed: int) -> dict:
         from .mechanism_file import load_slider_crank
