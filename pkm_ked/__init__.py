@@ -8,13 +8,13 @@ from __future__ import annotations
 
 from . import errors
 from .errors import KinematicsError, ModelError, PkmKedError, SolverError
-from .material import Material
+from .model.material import Material
 from .tolerances import Tolerances, tolerances
 from . import elements
 from .topology import load_robot
 from .kinematics import solve_pose
 from .solvers.static import solve_static
-from .condense import cartesian_stiffness
+from .solvers.condense import cartesian_stiffness
 from .assembly import assemble
 from .solvers.modal import modes
 from .solvers.sweep import sweep

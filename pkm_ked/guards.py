@@ -50,8 +50,8 @@ def real_number(value, what: str, *, error=ModelError) -> float:
 
 
 def require_pose(pose, what: str = "pose") -> None:
-    """``pose`` must be a solved :class:`pkm_ked.pose.Pose`."""
-    from .pose import Pose
+    """``pose`` must be a solved :class:`pkm_ked.model.pose.Pose`."""
+    from .model.pose import Pose
 
     if not isinstance(pose, Pose):
         raise SolverError(f"{what} must be a Pose (robot.pose(theta=...) or pk.solve_pose(robot, coords)); "

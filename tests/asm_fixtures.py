@@ -21,10 +21,10 @@ import dataclasses
 import numpy as np
 
 from pkm_ked.elements import sections
-from pkm_ked.material import Material
-from pkm_ked.model import (ElasticLink, Joint, Limb, Origin, Platform, Payload, PoseCoordinate,
+from pkm_ked.model.material import Material
+from pkm_ked.model.robot import (ElasticLink, Joint, Limb, Origin, Platform, Payload, PoseCoordinate,
                            PoseSpec, RigidLink, Robot, SpringSet)
-from pkm_ked.pose import JointState, LimbState, LinkState, Pose
+from pkm_ked.model.pose import JointState, LimbState, LinkState, Pose
 
 R_P, R_B, L_LIMB = 0.25, 0.35, 0.55
 N_PER_UM = 1e6

@@ -1,4 +1,4 @@
-"""Test robots for the kinematics tests, built directly from the :mod:`pkm_ked.model`
+"""Test robots for the kinematics tests, built directly from the :mod:`pkm_ked.model.robot`
 dataclasses (independent of the robot-file loader).
 
 * :func:`sprint_z3` — the 3-PRS of the Sprint Z3 paper (Section 2: r_p = 0.25, r_b = 0.35,
@@ -20,8 +20,8 @@ import math
 import numpy as np
 
 from pkm_ked.elements.sections import circle
-from pkm_ked.material import Material
-from pkm_ked.model import (DIRECTIONS, ElasticLink, Joint, Limb, Origin, Platform, PoseCoordinate,
+from pkm_ked.model.material import Material
+from pkm_ked.model.robot import (DIRECTIONS, ElasticLink, Joint, Limb, Origin, Platform, PoseCoordinate,
                            PoseSpec, RigidLink, Robot, SpringSet)
 
 STEEL = Material(E=206e9, nu=0.3, rho=7850.0)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from pkm_ked.condense import cartesian_stiffness
+from pkm_ked.solvers.condense import cartesian_stiffness
 from pkm_ked.kinematics import solve_pose
 from pkm_ked.solvers.modal import modes
 from pkm_ked.solvers.static import solve_static

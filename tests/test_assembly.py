@@ -1,7 +1,7 @@
 """Assembly: dof map, symmetry and definiteness of K and M, mass and weight consistency,
 exact constraint elimination, joint couplings, limb substructures.
 
-Expected values come from the definitions in pkm_ked/model.py and pkm_ked/assembly (dof
+Expected values come from the definitions in pkm_ked/model/robot.py and pkm_ked/assembly (dof
 order, rigid maps), from mechanics (the consistent mass reproduces rigid translations, so
 the weight load equals M times the rigid gravity field; the total mass is the sum of the
 bodies' masses), and from the fixture's geometry (tests/asm_fixtures.py, the paper's 3-PRS).
@@ -20,7 +20,7 @@ import scipy.sparse as sp
 from asm_fixtures import BOX, L_LIMB, STEEL, Payload, pose_3prs, robot_3prs
 from pkm_ked.assembly import assemble, eliminate, point_map, reduce, rigid_map
 from pkm_ked.assembly.dofs import move_wrench
-from pkm_ked.condense import cartesian_stiffness, limb_interface_stiffness
+from pkm_ked.solvers.condense import cartesian_stiffness, limb_interface_stiffness
 from pkm_ked.errors import SolverError
 
 
@@ -186,7 +186,7 @@ def test_dependent_rigid_constraints_are_an_error():
     # every joint rigid in all six directions: with the beam, each limb is an elastic chain
     # (fine); with the beam replaced by a rigid link, each limb alone holds the platform
     # rigidly and the second and third limbs' constraints are implied by the first's
-    from pkm_ked.model import RigidLink
+    from pkm_ked.model.robot import RigidLink
 
     rig = {d: ("rigid", np.inf) for d in ("tx", "ty", "tz", "rx", "ry", "rz")}
     robot = robot_3prs(n_elements=1, R_override=rig, S_override=rig)

@@ -1,4 +1,4 @@
-"""The reaction-table audit (pkm_ked.audit) on self-consistent tables and on the Sprint Z3
+"""The reaction-table audit (pkm_ked.validation.audit) on self-consistent tables and on the Sprint Z3
 paper's Tables 3 and 4 (/work/shared/papers/sprint_z3_3PRS_elastodynamics.txt).
 
 The geometry here is the paper's own (Eqs. (1)-(5), pkm_ked.validation.paper_geometry), so
@@ -14,7 +14,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from pkm_ked.audit import (audit_reactions, audit_readings,
+from pkm_ked.validation.audit import (audit_reactions, audit_readings,
                            determinate_reactions, platform_load, read_reaction_table,
                            table_from_reactions)
 from pkm_ked.topology import load_robot

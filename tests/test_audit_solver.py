@@ -1,4 +1,4 @@
-"""The audit (pkm_ked.audit) on reaction tables produced by the library's own static solver
+"""The audit (pkm_ked.validation.audit) on reaction tables produced by the library's own static solver
 (self-consistent: residuals at round-off) and the `pkm-ked audit` command's exit codes on those
 and on the Sprint Z3 paper's Table 3 (/work/shared/papers/sprint_z3_3PRS_elastodynamics.txt)."""
 
@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
-from pkm_ked.audit import audit_reactions, platform_load, table_from_reactions
+from pkm_ked.validation.audit import audit_reactions, platform_load, table_from_reactions
 from pkm_ked.cli import app
 from pkm_ked.solvers.static import solve_static
 from pkm_ked.topology import load_robot

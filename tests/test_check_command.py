@@ -14,7 +14,7 @@ from typer.testing import CliRunner
 
 import pkm_ked as pk
 from pkm_ked.cli import app
-from pkm_ked.robot_check import check_robot
+from pkm_ked.diagnostics.check import check_robot
 
 ROOT = Path(__file__).resolve().parents[1]
 FILES = ROOT / "tests" / "check_robots"

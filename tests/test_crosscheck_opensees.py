@@ -154,7 +154,7 @@ def test_reference_penalty_fallback_converges(opensees):
     pose its axis is the base y axis, so the rigid set has an exact equalDOF form; forcing
     penalty springs instead, the error falls tenfold per decade of the penalty ratio and the
     Richardson extrapolation of two ratios is exact to round-off."""
-    from pkm_ked.model import SpringSet
+    from pkm_ked.model.robot import SpringSet
 
     robot = robot_3prs()
     rigid_R = SpringSet(status=("rigid",) * 3 + ("free",) + ("rigid",) * 2,

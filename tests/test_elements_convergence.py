@@ -27,7 +27,7 @@ from scipy.optimize import brentq
 
 from pkm_ked import Material
 from pkm_ked.elements import beam_matrices, n_dofs, sections
-from pkm_ked.verification import timoshenko_cantilever_frequencies
+from pkm_ked.validation.elements_table import timoshenko_cantilever_frequencies
 
 STEEL = Material(E=1.96e11, nu=0.3, rho=7900.0)
 TUBE = sections.tube(outer_diameter=0.108, inner_diameter=0.092)   # the example tube, L/r = 14
@@ -49,7 +49,7 @@ def test_beta_l_roots_match_the_tabulated_values():
 
 def frequencies(kind, n_el, L, sec, plane="xy", rotary_inertia=False, n_modes=4):
     """First bending frequencies (rad/s) of a clamped-free beam of n_el equal elements,
-    assembled here independently of pkm_ked.verification."""
+    assembled here independently of pkm_ked.validation.elements_table."""
     Ke, Me = beam_matrices(kind, L / n_el, sec, STEEL, rotary_inertia=rotary_inertia)
     d = n_dofs(kind) // 2
     size = (n_el + 1) * d

@@ -120,7 +120,7 @@ def test_deflected_shape_page(tmp_path):
     from typer.testing import CliRunner
 
     from pkm_ked.cli import app
-    from pkm_ked.render import deformed_meshes
+    from pkm_ked.export.render import deformed_meshes
 
     robot = pk.load_robot(ROOT / CASES["sprint_z3"][0])
     pose = robot.pose(**CASES["sprint_z3"][1])

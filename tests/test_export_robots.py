@@ -11,9 +11,9 @@ import yourdfpy
 from pkm_ked.export import export_urdf
 from pkm_ked.export.closures import read_joint_values
 from pkm_ked.export.scene import export_html, external_urls
-from pkm_ked.inertia import mesh_inertia, relative_difference
-from pkm_ked.model import ElasticLink
-from pkm_ked.render import render
+from pkm_ked.model.inertia import mesh_inertia, relative_difference
+from pkm_ked.model.robot import ElasticLink
+from pkm_ked.export.render import render
 from test_export_urdf import check_round_trip
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -97,7 +97,7 @@ def test_render_static_deflection(tmp_path, name):
 def test_readme_images(tmp_path):
     from PIL import Image
 
-    from pkm_ked.render import README_POSES, render_readme_images
+    from pkm_ked.export.render import README_POSES, render_readme_images
 
     infos = render_readme_images(tmp_path)
     assert sorted(i.path.name for i in infos) == sorted(f"{n}.png" for n in README_POSES)

@@ -10,8 +10,8 @@ import yourdfpy
 from pkm_ked.export import export_urdf
 from pkm_ked.export.closures import cut_residual, read_closures, read_joint_values
 from pkm_ked.export.tree import xyz_angles
-from pkm_ked.inertia import mesh_inertia, relative_difference
-from pkm_ked.model import ElasticLink
+from pkm_ked.model.inertia import mesh_inertia, relative_difference
+from pkm_ked.model.robot import ElasticLink
 from viz_fixtures import fixture_pose, toy_3prs, toy_mixed
 
 CASES = {

@@ -17,7 +17,7 @@ from pkm_ked.export import export_urdf
 from pkm_ked.kinematics import check_joint_limits, joint_limit_violations
 from pkm_ked.kinematics.limits import cone_angle
 from pkm_ked.solvers.sweep import STATUS, sweep
-from pkm_ked.results_xr import stacked
+from pkm_ked.results.dataset import stacked
 
 JL = STATUS.index("joint_limit")
 DELTA = 1e-9  # how far inside / outside a limit the tests go (m or rad)

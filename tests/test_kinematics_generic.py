@@ -19,7 +19,7 @@ import pytest
 import kin_robots as kr
 from pkm_ked.errors import KinematicsError
 from pkm_ked.kinematics import element_frame, limb_ik, limb_pattern, compile_robot, solve_pose, solve_poses
-from pkm_ked.pose import Pose
+from pkm_ked.model.pose import Pose
 from pkm_ked.rotations import rot_axis, rot_x, rot_y
 
 ROOT = Path(__file__).resolve().parents[1]

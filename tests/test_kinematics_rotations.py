@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from pkm_ked.model import Origin
+from pkm_ked.model.robot import Origin
 from pkm_ked.rotations import (cross3, euler_derivatives, euler_from_matrix, euler_matrix,
                                euler_rate_matrix, exp_so3, hat, left_jacobian, left_jacobian_inv,
                                log_so3, rot_axis, rot_x, rot_y, rot_z, signed_angle)

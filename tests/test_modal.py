@@ -94,7 +94,7 @@ def test_convergence_under_mesh_refinement(z3):
 def test_massless_limbs_platform_on_springs(z3):
     """Limbs of negligible mass: the platform's rz mode is a rigid body on the limbs'
     torsional stiffness, omega^2 = K_rz,rz (condensed) / I_zz (the platform alone moves)."""
-    from pkm_ked.condense import cartesian_stiffness
+    from pkm_ked.solvers.condense import cartesian_stiffness
 
     limbs = []
     for limb in z3.limbs:

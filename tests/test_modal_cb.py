@@ -1,4 +1,4 @@
-"""Craig-Bampton (pkm_ked.condense_cb): exact with every mode, upper bounds with fewer, and the
+"""Craig-Bampton (pkm_ked.solvers.craig_bampton): exact with every mode, upper bounds with fewer, and the
 per-limb reduction equals the plain-matrix one."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from pkm_ked.assembly import assemble
-from pkm_ked.condense_cb import craig_bampton, limb_craig_bampton, reduced_eigenvalues
+from pkm_ked.solvers.craig_bampton import craig_bampton, limb_craig_bampton, reduced_eigenvalues
 from pkm_ked.solvers.modal import modes_of, reduced_matrices
 from pkm_ked.topology import load_robot
 

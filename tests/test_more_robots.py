@@ -26,8 +26,8 @@ import numpy as np
 import pytest
 
 import pkm_ked as pk
-from pkm_ked.model import SpringSet
-from pkm_ked.results_xr import stacked
+from pkm_ked.model.robot import SpringSet
+from pkm_ked.results.dataset import stacked
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
@@ -339,7 +339,7 @@ def test_sweep_equals_single_pose(name):
 # ------------------------------------------------------------------ a problem these files found
 
 def test_u_joint_spring_frame_is_rejected_not_ignored():
-    """A U joint's springs act in its intermediate frame (pkm_ked.pose.JointState): a
+    """A U joint's springs act in its intermediate frame (pkm_ked.model.pose.JointState): a
     spring_frame key on a U joint would be silently ignored, so the loader rejects it."""
     from pkm_ked.errors import ModelError
 

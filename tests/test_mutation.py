@@ -14,7 +14,7 @@ from pathlib import Path
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from pkm_ked.errors import ModelError
-from pkm_ked.model import Robot
+from pkm_ked.model.robot import Robot
 from pkm_ked.topology import load_robot
 from pkm_ked.topology.yaml_io import read
 

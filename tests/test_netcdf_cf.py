@@ -20,8 +20,8 @@ import pytest
 from peers import require
 
 import pkm_ked as pk
-from pkm_ked.cf import CONVENTIONS
-from pkm_ked.results_xr import load_dataset, save_dataset, stacked
+from pkm_ked.results.cf import CONVENTIONS
+from pkm_ked.results.dataset import load_dataset, save_dataset, stacked
 
 ROOT = Path(__file__).resolve().parent.parent
 

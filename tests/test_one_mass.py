@@ -34,7 +34,7 @@ import pkm_ked as pk
 from pkm_ked.assembly import assemble
 from pkm_ked.export import export_urdf
 from pkm_ked.export.closures import read_joint_values
-from pkm_ked.model import SpringSet
+from pkm_ked.model.robot import SpringSet
 
 ROBOTS = Path(__file__).resolve().parents[1] / "robots"
 CASES = {

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from pkm_ked.render import NodalField, as_field, auto_scale, mode_field, render
+from pkm_ked.export.render import NodalField, as_field, auto_scale, mode_field, render
 from viz_fixtures import fixture_field, fixture_pose, toy_3prs, toy_mixed
 
 
@@ -85,7 +85,7 @@ def test_mode_field_accepts_a_modal_result(robot, poses):
 
 
 def test_up_axis_follows_gravity(tmp_path, robot, poses):
-    from pkm_ked.render import _up_axis
+    from pkm_ked.export.render import _up_axis
 
     assert _up_axis(robot, "gravity") == ("z", False)  # g along -z: z drawn upwards
     import dataclasses

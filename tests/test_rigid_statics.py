@@ -156,8 +156,8 @@ def test_library_reactions_are_the_rigid_statics(branch, pose_index):
 
 def scaled(robot, spring_factors, e_factors, g_factors):
     """Every spring direction of every joint and each limb's E and G scaled independently."""
-    from pkm_ked.material import Material
-    from pkm_ked.model import SpringSet
+    from pkm_ked.model.material import Material
+    from pkm_ked.model.robot import SpringSet
 
     limbs, it = [], iter(spring_factors)
     for li, limb in enumerate(robot.limbs):

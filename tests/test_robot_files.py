@@ -12,9 +12,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pkm_ked.describe import describe_robot, dof_counts, robot_json_schema
+from pkm_ked.diagnostics.describe import describe_robot, dof_counts, robot_json_schema
 from pkm_ked.errors import ModelError
-from pkm_ked.model import ElasticLink, RigidLink
+from pkm_ked.model.robot import ElasticLink, RigidLink
 from pkm_ked.topology import load_robot
 from pkm_ked.topology.yaml_io import read
 

@@ -26,11 +26,11 @@ import pytest
 
 from asm_fixtures import Payload, pose_3prs, random_poses, rigid_statics_3prs, robot_3prs
 from pkm_ked.assembly import assemble, reduce
-from pkm_ked.condense import cartesian_stiffness, guyan, platform_stiffness
+from pkm_ked.solvers.condense import cartesian_stiffness, guyan, platform_stiffness
 from pkm_ked.elements import sections
 from pkm_ked.errors import SolverError
-from pkm_ked.material import Material
-from pkm_ked.model import SpringSet
+from pkm_ked.model.material import Material
+from pkm_ked.model.robot import SpringSet
 from pkm_ked.solvers.static import body_equilibrium, load_vector, solve_load, solve_static
 from pkm_ked.tolerances import tolerances
 

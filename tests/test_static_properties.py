@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from asm_fixtures import Payload, pose_3prs, rigid_statics_3prs, robot_3prs
 from pkm_ked.assembly import assemble, reduce
-from pkm_ked.condense import platform_stiffness
+from pkm_ked.solvers.condense import platform_stiffness
 from pkm_ked.elements import sections
 from pkm_ked.solvers.static import load_vector, solve_load
 from pkm_ked.tolerances import tolerances

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from asm_fixtures import pose_3prs, rigid_statics_3prs, robot_3prs
-from pkm_ked.condense import cartesian_stiffness
+from pkm_ked.solvers.condense import cartesian_stiffness
 from pkm_ked.solvers.static import solve_static
 from pkm_ked.tolerances import tolerances
 
@@ -165,7 +165,7 @@ def test_polishing_leg_spin_is_a_named_mechanism(polishing):
     import dataclasses
 
     from pkm_ked.errors import SolverError
-    from pkm_ked.model import SpringSet
+    from pkm_ked.model.robot import SpringSet
 
     limbs = list(polishing.limbs)
     leg = limbs[0]

@@ -14,7 +14,7 @@ import pytest
 
 from pkm_ked.kinematics import solve_pose
 from pkm_ked.solvers.modal import modes
-from pkm_ked.results_xr import load_dataset, save_dataset, stacked
+from pkm_ked.results.dataset import load_dataset, save_dataset, stacked
 from pkm_ked.solvers.static import solve_static
 from pkm_ked.solvers.sweep import grid_poses, make_plan, solve_chunk, sweep
 from pkm_ked.solvers.sweep.batch_kinematics import solve_batch
@@ -145,7 +145,7 @@ def test_netcdf_round_trip_and_attributes(z3, tmp_path):
 
 
 def test_polar_map_png(z3, tmp_path):
-    from pkm_ked.plots import plot_polar_map
+    from pkm_ked.results.plots import plot_polar_map
 
     ds = sweep(z3, {"theta": np.radians(np.linspace(0, 40, 5)), "psi": np.radians(np.linspace(0, 360, 9))},
                {"p_z": 0.875}, outputs=("reactions", "displacement"))

@@ -14,7 +14,7 @@ import pytest
 import pkm_ked as pk
 from pkm_ked.errors import PkmKedWarning, SolverError
 from pkm_ked.solvers.sweep import pose_flags, sweep
-from pkm_ked.results_xr import stacked
+from pkm_ked.results.dataset import stacked
 
 
 @pytest.fixture(scope="module")
@@ -98,7 +98,7 @@ def test_single_pose_near_singular_warns_with_condition_number(z3, monkeypatch):
     and not otherwise; check reports the same as a warning, not an error."""
     import sys
 
-    import pkm_ked.robot_check as RC
+    import pkm_ked.diagnostics.check as RC
 
     J = sys.modules["pkm_ked.kinematics.jacobian"]  # the package exports a function of that name
     from pkm_ked.kinematics import singularity

@@ -28,7 +28,7 @@ import pytest
 import pkm_ked as pk
 from pkm_ked.errors import KinematicsError, ModelError
 from pkm_ked.solvers.sweep import STATUS
-from pkm_ked.results_xr import stacked
+from pkm_ked.results.dataset import stacked
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pkm_ked.audit import determinate_reactions, platform_load
+from pkm_ked.validation.audit import determinate_reactions, platform_load
 from pkm_ked.topology import load_robot
 from pkm_ked.validation.sprint_z3 import (map_smoothness, map_symmetry_errors, reaction_maps,
                                           threefold_check)

@@ -12,7 +12,7 @@ import pytest
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
-from pkm_ked.audit import audit_reactions, determinate_reactions, platform_load, read_reaction_table
+from pkm_ked.validation.audit import audit_reactions, determinate_reactions, platform_load, read_reaction_table
 from pkm_ked.solvers.static import solve_static
 from pkm_ked.topology import load_robot
 from pkm_ked.validation.identify import vary

@@ -7,7 +7,7 @@ import math
 import pytest
 
 from pkm_ked.elements import KINDS
-from pkm_ked.verification import (VerificationRow, element_verification,
+from pkm_ked.validation.elements_table import (VerificationRow, element_verification,
                                   euler_bernoulli_cantilever_beta_l, format_verification_table)
 
 

@@ -4,8 +4,8 @@
 ``toy_mixed()`` has every joint type (R, P, U, S, fixed inside the chains; S, U and R closing
 joints), every section shape and a payload. ``fixture_pose(robot, **coords)`` closes the loops
 numerically (scipy least squares over all joint variables and the dependent platform
-coordinates) and builds a :class:`pkm_ked.pose.Pose` by the conventions of
-:mod:`pkm_ked.model`; it stands in for the kinematics in tests that must not depend on it.
+coordinates) and builds a :class:`pkm_ked.model.pose.Pose` by the conventions of
+:mod:`pkm_ked.model.robot`; it stands in for the kinematics in tests that must not depend on it.
 ``fixture_field(robot, pose)`` is a made-up nodal displacement field (a static-result
 look-alike) for the render tests.
 """
@@ -20,10 +20,10 @@ from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
 from pkm_ked.elements import sections as sec
-from pkm_ked.material import Material
-from pkm_ked.model import (ElasticLink, Joint, Limb, Origin, Payload, Platform, PoseCoordinate, PoseSpec,
+from pkm_ked.model.material import Material
+from pkm_ked.model.robot import (ElasticLink, Joint, Limb, Origin, Payload, Platform, PoseCoordinate, PoseSpec,
                            RigidLink, Robot, SpringSet)
-from pkm_ked.pose import JointState, LimbState, LinkState, Pose
+from pkm_ked.model.pose import JointState, LimbState, LinkState, Pose
 
 STEEL = Material(E=210e9, nu=0.3, rho=7850.0)
 RIGID = SpringSet(status=("rigid",) * 6, stiffness=[math.inf] * 6)

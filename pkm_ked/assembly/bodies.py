@@ -40,7 +40,7 @@ def rigid_body_weight(mass: float, p_base_com, p_base_node, gravity) -> np.ndarr
 
 #: the links' consistent mass includes the sections' rotary inertia (rho Iy, rho Iz), so that
 #: a rigid motion of a link has the link's whole rigid-body inertia (one mass per body: the
-#: same inertia as the URDF's and :func:`pkm_ked.inertia.elastic_link_inertia`)
+#: same inertia as the URDF's and :func:`pkm_ked.model.inertia.elastic_link_inertia`)
 ROTARY_INERTIA = True
 
 

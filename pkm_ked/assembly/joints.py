@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model import DIRECTIONS
+from ..model.robot import DIRECTIONS
 from .dofs import Body, point_map
 
 __all__ = ["JointCoupling", "couple"]
@@ -87,7 +87,7 @@ class JointCoupling:
 
 def couple(joint, joint_state, limb_name: str, index: int, parent: Body | None,
            child: Body) -> JointCoupling:
-    """Build the coupling of ``joint`` (a :class:`pkm_ked.model.Joint`) at its pose state."""
+    """Build the coupling of ``joint`` (a :class:`pkm_ked.model.robot.Joint`) at its pose state."""
     p = np.asarray(joint_state.p_base, dtype=float)
     R_s = np.asarray(joint_state.R_base_spring, dtype=float)
     T = np.zeros((6, 6))

@@ -15,8 +15,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..errors import SolverError
-from ..inertia import overlap_inertia
-from ..model import DIRECTIONS, ElasticLink, RigidLink
+from ..model.inertia import overlap_inertia
+from ..model.robot import DIRECTIONS, ElasticLink, RigidLink
 from .bodies import beam_link_matrices, beam_link_weight, rigid_body_mass, rigid_body_weight
 from .dofs import Body, rigid_map
 from .joints import JointCoupling, couple
@@ -373,7 +373,7 @@ def _platform(robot, pose) -> tuple[Body, np.ndarray, np.ndarray]:
 
 
 def assemble(robot, pose, *, curvature_bc: bool = True) -> Assembly:
-    """Assemble ``robot`` at ``pose`` (a :class:`pkm_ked.pose.Pose`): global K, M, weight
+    """Assemble ``robot`` at ``pose`` (a :class:`pkm_ked.model.pose.Pose`): global K, M, weight
     loads, rigid constraints, dof map. ``curvature_bc``: impose kx = 0 on curvature-18 links
     at joints that transmit no torque about the beam axis (see :mod:`pkm_ked.elements.beam`).
     """

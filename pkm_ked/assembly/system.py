@@ -26,7 +26,7 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
 from ..errors import SolverError
-from ..model import DIRECTIONS
+from ..model.robot import DIRECTIONS
 from ..tolerances import tolerances as _tol
 from .constraints import Elimination, eliminate
 from .dofs import rigid_map

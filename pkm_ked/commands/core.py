@@ -22,7 +22,7 @@ def register(app: typer.Typer) -> None:
     @friendly
     def verify_elements():
         """Print the beam-element verification table (cantilever closed forms)."""
-        from ..verification import element_verification, format_verification_table
+        from ..validation.elements_table import element_verification, format_verification_table
 
         typer.echo(format_verification_table(element_verification()))
 
@@ -33,9 +33,9 @@ def register(app: typer.Typer) -> None:
     ):
         """The main job on the bundled robots (what `make demo` runs): element verification,
         the validation reports against both papers, and the README pictures."""
-        from ..render import render_readme_images
+        from ..export.render import render_readme_images
         from ..validation.report import run_cases
-        from ..verification import element_verification, format_verification_table
+        from ..validation.elements_table import element_verification, format_verification_table
 
         typer.echo("== Beam-element verification (cantilever, closed forms)")
         typer.echo(format_verification_table(element_verification()))

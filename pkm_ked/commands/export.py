@@ -146,7 +146,7 @@ def register(app: typer.Typer) -> None:
     ):
         """Draw the machine at a pose (PNG): undeformed, deflected under gravity, or a mode shape."""
         from ..errors import ModelError
-        from ..render import mode_field, render as draw
+        from ..export.render import mode_field, render as draw
 
         if load not in ("none", "gravity"):
             raise ModelError("unknown load", path="--load", expected="gravity or none", got=repr(load))

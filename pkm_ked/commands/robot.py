@@ -44,8 +44,8 @@ def register(app: typer.Typer) -> None:
         """Validate a robot file; print its limbs, joints, dof counts and pose coordinates, and
         what solve would refuse at the home pose (mechanism, over-constraint, singularity, joint
         limits, massless dof); exit 2 on errors."""
-        from ..describe import describe_robot
-        from ..robot_check import check_robot
+        from ..diagnostics.describe import describe_robot
+        from ..diagnostics.check import check_robot
 
         robot = load(file)
         typer.echo(describe_robot(robot))
@@ -61,7 +61,7 @@ def register(app: typer.Typer) -> None:
     @friendly
     def schema():
         """Print the JSON Schema of robot files (for editors)."""
-        from ..describe import robot_json_schema
+        from ..diagnostics.describe import robot_json_schema
 
         typer.echo(json.dumps(robot_json_schema(), indent=2))
 

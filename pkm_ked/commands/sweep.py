@@ -54,7 +54,7 @@ def parse_grid(robot, items: list[str]) -> dict:
     """``name=start:stop[unit]:count`` (a unit on one bound applies to a bare other bound) or
     ``name=v1,v2,...`` -> name -> values (SI). An angle range of one full turn keeps its step
     and drops its last value, which repeats the first (``psi=0:360deg:73`` gives 72 angles)."""
-    from ..cf import drop_periodic_endpoint
+    from ..results.cf import drop_periodic_endpoint
     from ..errors import ModelError
 
     grid = {}
@@ -214,7 +214,7 @@ def register(app: typer.Typer) -> None:
         from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
         from ..errors import ModelError
-        from ..results_xr import save_dataset
+        from ..results.dataset import save_dataset
         from ..solvers.sweep import sweep as run_sweep
 
         # ---- every argument and output checked before the work
@@ -285,7 +285,7 @@ def register(app: typer.Typer) -> None:
                    + (f"; {ds.attrs['n_outside_range']} outside the declared ranges" if ds.attrs.get('n_outside_range') else "")
                    + (f"; {ds.attrs['n_near_singular']} near-singular" if ds.attrs.get('n_near_singular') else "") + ")")
         if plot is not None:
-            from ..plots import plot_polar_map
+            from ..results.plots import plot_polar_map
 
             kw = {}
             if var.startswith("reaction_force"):

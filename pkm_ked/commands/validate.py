@@ -73,7 +73,7 @@ def register(app: typer.Typer) -> None:
 
         Prints each equation's residual; exits 1 when one exceeds the tolerance plus the
         bound that the table's printed rounding can explain."""
-        from ..audit import audit_readings, audit_reactions, read_reaction_table
+        from ..validation.audit import audit_readings, audit_reactions, read_reaction_table
 
         robot = load(file)
         coords = pose_coords(robot, pose)

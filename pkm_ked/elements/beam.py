@@ -54,7 +54,7 @@ import math
 import numpy as np
 
 from ..errors import ModelError
-from ..material import Material
+from ..model.material import Material
 from . import _generated as _g
 from .sections import Section
 

@@ -29,7 +29,7 @@ import numpy as np
 from ruamel.yaml import YAML
 from ruamel.yaml.comments import CommentedMap, CommentedSeq
 
-from ..pose import Pose
+from ..model.pose import Pose
 from .tree import Cut, Tree
 
 __all__ = ["CONSTRAINT", "closures_document", "write_closures", "read_closures",

@@ -3,7 +3,7 @@
 Every mesh is returned in the frame of the body it belongs to:
 
 * a beam element or a whole elastic link: in the **link frame** (the child frame of the joint
-  before the link, see :mod:`pkm_ked.model`), the beam running from the link-frame origin (the
+  before the link, see :mod:`pkm_ked.model.robot`), the beam running from the link-frame origin (the
   start joint's centre) to ``end`` (the end joint's centre, link frame);
 * a section prism (:func:`section_mesh`): in the **element frame** (x along the beam from
   x = 0 to x = length, y along the section width, z along its height, as in
@@ -29,7 +29,7 @@ import numpy as np
 import trimesh
 
 from ..elements.sections import Section
-from ..model import ElasticLink, Payload, Robot
+from ..model.robot import ElasticLink, Payload, Robot
 
 __all__ = [
     "DEFAULT_SEGMENTS",
@@ -138,7 +138,7 @@ def element_frames(link: ElasticLink, end: np.ndarray, R_link_elem: np.ndarray |
 
     ``end``: the end joint's centre in the link frame (m); elements have equal lengths
     |end| / n_elements. ``R_link_elem``: the element frame in the link frame (from the pose's
-    ``LinkState.R_base_link``); None builds it by the rule of :mod:`pkm_ked.model`.
+    ``LinkState.R_base_link``); None builds it by the rule of :mod:`pkm_ked.model.robot`.
     """
     end = np.asarray(end, float)
     if R_link_elem is None:

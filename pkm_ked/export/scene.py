@@ -22,9 +22,9 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from ..model import Robot
+from ..model.robot import Robot
 from ..outputs import write_bytes, write_text
-from ..pose import Pose
+from ..model.pose import Pose
 from .tree import COLORS, Tree, build_tree
 
 __all__ = ["build_scene", "export_glb", "export_html", "scene_html", "external_urls", "view_transform", "viewer_scene",
@@ -131,13 +131,13 @@ def viewer_scene(robot: Robot, pose: Pose, *, segments: int = 48, aspect: float 
                  scale: float | None = None) -> trimesh.Scene:
     """The scene of :func:`build_scene` turned into the viewer frame (:func:`view_transform`),
     with the opening camera (:func:`oblique_camera`) for a window of width/height ``aspect``.
-    With a displacement ``field`` (a static result, a mode shape; see :mod:`pkm_ked.render`)
+    With a displacement ``field`` (a static result, a mode shape; see :mod:`pkm_ked.export.render`)
     the machine is drawn faint (:data:`FAINT`) and its deflected shape, magnified ``scale``
-    times (None: :func:`pkm_ked.render.auto_scale`), in the bodies' colours; the scale is in
+    times (None: :func:`pkm_ked.export.render.auto_scale`), in the bodies' colours; the scale is in
     ``scene.metadata["deflection_scale"]``."""
     scene = build_scene(robot, pose, segments=segments)
     if field is not None:
-        from ..render import deformed_meshes
+        from .render import deformed_meshes
 
         _faint(scene)
         meshes, scale = deformed_meshes(robot, pose, field, scale, segments=min(segments, 20))

@@ -39,9 +39,9 @@ import numpy as np
 import trimesh
 
 from ..errors import ModelError
-from ..inertia import MassProperties, combine, elastic_link_inertia, overlap_inertia, rigid_link_inertia
-from ..model import ElasticLink, Joint, RigidLink, Robot
-from ..pose import Pose
+from ..model.inertia import MassProperties, combine, elastic_link_inertia, overlap_inertia, rigid_link_inertia
+from ..model.robot import ElasticLink, Joint, RigidLink, Robot
+from ..model.pose import Pose
 from . import meshes as M
 
 __all__ = ["Body", "TreeJoint", "Cut", "Tree", "build_tree", "xyz_angles", "motion"]

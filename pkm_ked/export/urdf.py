@@ -24,9 +24,9 @@ from pathlib import Path
 import numpy as np
 import yourdfpy
 
-from ..model import Robot
+from ..model.robot import Robot
 from ..outputs import atomic_output
-from ..pose import Pose
+from ..model.pose import Pose
 from . import closures as C
 from .meshes import DEFAULT_SEGMENTS
 from .tree import COLORS, Tree, build_tree

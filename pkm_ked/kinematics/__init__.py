@@ -4,7 +4,7 @@
 platform coordinates and every joint variable from the independent coordinates by loop
 closure (:mod:`.closure`: S joints 3 equations, U 4, R 5, fixed 6), solved numerically with
 an analytic Jacobian (:mod:`.solve`) from closed-form limb initial guesses
-(:mod:`.closed_form`), and fills a :class:`~pkm_ked.pose.Pose` (:mod:`.state`).
+(:mod:`.closed_form`), and fills a :class:`~pkm_ked.model.pose.Pose` (:mod:`.state`).
 ``jacobian`` / ``is_singular`` (:mod:`.jacobian`) give the actuated-joint rate map and the
 singularity check; ``solve_poses`` sweeps a list of poses with warm starts.
 

@@ -1,6 +1,6 @@
 """Compiled limb chains: forward kinematics of a limb and the twists of its chain end.
 
-A limb of :mod:`pkm_ked.model` is compiled once into plain arrays (``LimbSpec``): each joint's
+A limb of :mod:`pkm_ked.model.robot` is compiled once into plain arrays (``LimbSpec``): each joint's
 origin rotation/translation relative to the previous joint's child frame, its unit axes and
 where its variables sit in the limb's variable vector. The closing (last) joint has no
 variables: its freedoms are the loop-closure equations (see :mod:`.closure`).
@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ModelError
-from ..model import Joint, Limb, Robot
+from ..model.robot import Joint, Limb, Robot
 from ..rotations import exp_so3, hat, left_jacobian, rot_axis
 
 __all__ = ["JointSpec", "LimbSpec", "RobotSpec", "LimbFrames", "compile_robot", "limb_frames",

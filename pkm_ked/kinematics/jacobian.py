@@ -26,8 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model import Robot
-from ..pose import Pose
+from ..model.robot import Robot
+from ..model.pose import Pose
 from ..tolerances import tolerances as _tol
 from .chain import RobotSpec, compile_robot
 from .closure import Evaluation, coords6, evaluate

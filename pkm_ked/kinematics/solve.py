@@ -5,7 +5,7 @@ joints]; residuals: every limb's loop-closure equations (:mod:`.closure`). Solve
 ``scipy.optimize.least_squares`` (Levenberg-Marquardt, analytic Jacobian), then polished by
 Gauss-Newton steps to the ``tolerances.closure_position_m`` level.
 
-Initial guess: a previous :class:`~pkm_ked.pose.Pose` (``initial=``, a warm start: it keeps
+Initial guess: a previous :class:`~pkm_ked.model.pose.Pose` (``initial=``, a warm start: it keeps
 that pose's assembly branch); otherwise dependent positions 0, dependent angles those closest
 to the home orientation (:func:`dependent_guess`), and each limb's joints from its closed
 form (:mod:`.closed_form`, branch picked by ``Joint.initial``) where the chain is recognized,
@@ -23,8 +23,8 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from ..errors import KinematicsError, ModelError
-from ..model import Robot
-from ..pose import Pose
+from ..model.robot import Robot
+from ..model.pose import Pose
 from ..tolerances import tolerances as _tol
 from .chain import LimbSpec, RobotSpec, compile_robot
 from .closed_form import LimbUnreachable, closed_form_ik, limb_pattern

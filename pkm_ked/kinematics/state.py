@@ -1,13 +1,13 @@
-"""Building the :class:`~pkm_ked.pose.Pose` state from a converged solution.
+"""Building the :class:`~pkm_ked.model.pose.Pose` state from a converged solution.
 
-Per joint (:class:`~pkm_ked.pose.JointState`): the centre (child-frame origin), parent and
+Per joint (:class:`~pkm_ked.model.pose.JointState`): the centre (child-frame origin), parent and
 child frames, the spring frame (``Joint.spring_frame``; a U joint's springs act in its
 intermediate frame, after the first rotation) and q. The closing joint's parent frame is the
 chain end, its child frame the platform attachment frame; its q is S: the rotation vector of
 child relative to parent; U: (q1, q2) with R_parent^T R_child = Rot(a1, q1) Rot(a2, q2); R:
 the angle about the axis; fixed: ().
 
-Per link (:class:`~pkm_ked.pose.LinkState`): from the centre of the joint before to the
+Per link (:class:`~pkm_ked.model.pose.LinkState`): from the centre of the joint before to the
 centre of the joint after it — except that a link ending at a P joint ends at that joint's
 frame origin (its parent side), so that the stroke q is the gap between the link before and
 the P joint's centre (the moving body's point): a cylinder and its rod keep their lengths.
@@ -27,8 +27,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import KinematicsError, ModelError
-from ..model import ElasticLink
-from ..pose import JointState, LimbState, LinkState
+from ..model.robot import ElasticLink
+from ..model.pose import JointState, LimbState, LinkState
 from ..rotations import cross3, log_so3, rot_axis, signed_angle
 from .chain import JointSpec, LimbFrames, LimbSpec
 from .telescopic import stroke_violation, telescopic_joints

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model_dynamics import SerialChain
+from ..model.serial_chain import SerialChain
 
 __all__ = ["FrameMotion", "ChainMotion", "chain_motion", "body_frames_platform", "rot_axis_batch",
            "MOUNT"]

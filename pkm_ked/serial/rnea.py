@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..model_dynamics import SerialChain
+from ..model.serial_chain import SerialChain
 from .kinematics import MOUNT, ChainMotion, cross, mat_vec, mat_vecs, matT_vecs
 
 __all__ = ["chain_wrench", "MODELS"]

@@ -133,7 +133,7 @@ def damping_coefficients(robot, damping):
 
 
 def _as_poses(robot, poses):
-    from ..pose import Pose
+    from ..model.pose import Pose
 
     if isinstance(poses, Pose):
         return [poses]

@@ -152,7 +152,7 @@ def _limb_shapes(asm, Phi: np.ndarray) -> dict:
 
 def _massless_error(asm, elim, M_r, n: int, n_r: int) -> SolverError:
     """More modes asked for than the model has dof with mass: name the massless bodies."""
-    from ..robot_check import massless_bodies
+    from ..diagnostics.check import massless_bodies
 
     n_massless, keys = massless_bodies(asm, elim, M_r)
     return SolverError(f"{n} modes asked for, but the model has only {n_r - n_massless} dof with "
@@ -217,6 +217,6 @@ def modes_of(asm, n: int = 6, *, solver: str = "auto") -> ModalResult:
 
 def modes(robot, pose, n: int = 6, *, solver: str = "auto") -> ModalResult:
     """The ``n`` lowest natural frequencies (Hz) and mass-normalized mode shapes of
-    ``robot`` at ``pose`` (a solved :class:`pkm_ked.pose.Pose`). Raises SolverError for a
+    ``robot`` at ``pose`` (a solved :class:`pkm_ked.model.pose.Pose`). Raises SolverError for a
     mechanism."""
     return modes_of(assemble(robot, pose), n, solver=solver)

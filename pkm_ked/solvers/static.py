@@ -19,7 +19,7 @@ from ..assembly import Assembly, assemble, reduce
 from ..assembly.dofs import move_wrench
 from ..errors import SolverError
 from ..tolerances import tolerances as _tol
-from ..results import RESIDUAL_LENGTH_M, BodyResidual, LimbNodes, Reaction, StaticResult
+from ..results.static import RESIDUAL_LENGTH_M, BodyResidual, LimbNodes, Reaction, StaticResult
 
 __all__ = ["solve_static", "solve_load", "load_vector", "reactions_from", "body_equilibrium"]
 
@@ -164,7 +164,7 @@ def solve_static(robot, pose, gravity=True, wrench=None, point=None) -> StaticRe
     ``gravity``: True (the robot file's gravity), False (none), or a 3-vector (m/s^2, base
     frame). ``wrench``: [Fx, Fy, Fz, Mx, My, Mz] (N, N*m, base frame) on the platform at
     ``point`` (base frame, m; default the platform reference point). Returns a
-    :class:`pkm_ked.results.StaticResult`. A near-singular pose (see
+    :class:`pkm_ked.results.static.StaticResult`. A near-singular pose (see
     :func:`pkm_ked.kinematics.jacobian.warn_near_singular`) gets a PkmKedWarning with its
     condition number.
     """

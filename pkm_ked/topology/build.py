@@ -1,4 +1,4 @@
-"""Build the immutable :class:`pkm_ked.model.Robot` from a checked robot file.
+"""Build the immutable :class:`pkm_ked.model.robot.Robot` from a checked robot file.
 
 Springs: a direction the joint type frees is ``free``; a direction given a spring is
 ``spring`` (N/m or N*m/rad); every other direction, including an actuated joint's locked
@@ -14,8 +14,8 @@ import numpy as np
 
 from ..elements import sections as sec
 from ..errors import ModelError, ModelIssue
-from ..material import Material
-from ..model import (DIRECTIONS, ElasticLink, Joint, Limb, Origin, Payload, Platform,
+from ..model.material import Material
+from ..model.robot import (DIRECTIONS, ElasticLink, Joint, Limb, Origin, Payload, Platform,
                      PoseCoordinate, PoseSpec, RigidLink, Robot, SpringSet, Telescopic)
 from . import schema as S
 from .checks import pose_values

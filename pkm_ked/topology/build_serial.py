@@ -20,8 +20,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ModelIssue
-from ..model import Origin, Payload
-from ..model_dynamics import Damping, SerialBody, SerialChain, SerialJoint, ToolPoint
+from ..model.robot import Origin, Payload
+from ..model.serial_chain import Damping, SerialBody, SerialChain, SerialJoint, ToolPoint
 from ..rotations import euler_from_matrix
 from .. import units as U
 from . import schema_serial as SS

@@ -7,7 +7,7 @@ from pathlib import Path
 from pydantic import ValidationError
 
 from ..errors import ModelError
-from ..model import Robot
+from ..model.robot import Robot
 from .build import build_robot
 from .checks import check
 from .expand import expand_limbs
@@ -19,7 +19,7 @@ __all__ = ["load_robot", "robot_json_schema"]
 
 
 def load_robot(path_or_text: str | Path) -> Robot:
-    """The :class:`pkm_ked.model.Robot` described by a robot file.
+    """The :class:`pkm_ked.model.robot.Robot` described by a robot file.
 
     ``path_or_text`` is a path (``Path``, or a string naming a file or ending in .yaml/.yml)
     or the YAML text itself. Raises :class:`pkm_ked.errors.ModelError` listing every problem

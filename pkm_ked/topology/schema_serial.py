@@ -1,7 +1,7 @@
 """Schema of the robot file's ``serial_chain:`` and ``dynamics:`` sections (pydantic v2).
 
 ``serial_chain`` describes a rigid tool-side chain mounted on the platform (see
-:mod:`pkm_ked.model_dynamics` for the frames): either inline (``bodies``, ``joints``) or as
+:mod:`pkm_ked.model.serial_chain` for the frames): either inline (``bodies``, ``joints``) or as
 ``urdf: path`` (relative to the robot file), plus the ``tool`` point with its process force
 and the rest configuration ``home``. ``dynamics.damping`` is Rayleigh (lambda1, lambda2) or
 modal damping ratios. Checks that need the whole chain (names, topology) are in

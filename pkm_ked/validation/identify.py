@@ -21,7 +21,7 @@ determinate and the platform's compliant motion under F_x is along the limbs' co
 forces; Castigliano): no stiffness can change it, so the published ratio can only be met by
 moving the load (``com_z``) — see :func:`ratio_is_stiffness_independent`.
 
-Functions build variants of a :class:`~pkm_ked.model.Robot` with ``dataclasses.replace``;
+Functions build variants of a :class:`~pkm_ked.model.robot.Robot` with ``dataclasses.replace``;
 :func:`write_identified_robot` writes the robot-file copy with the identified values and a
 ``source:`` block naming exactly what was fitted to what.
 """
@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model import ElasticLink, Robot
+from ..model.robot import ElasticLink, Robot
 from ..outputs import write_text
 
 __all__ = ["vary", "other_branch", "IdentificationResult", "identify_sprint_z3",
@@ -167,7 +167,7 @@ def _responses(robot: Robot, coords: dict, s: float, pose=None):
     for the limb EI scaled by ``s``: the compliance (inverse Cartesian stiffness) applied to
     both wrenches. Linear in the load, so the displacement for a centre of mass at height z is
     d0 + z d1."""
-    from ..condense import cartesian_stiffness
+    from ..solvers.condense import cartesian_stiffness
 
     r = vary(robot, ei_scale=s, center_of_mass=[0.0, 0.0, 0.0])
     pose = r.pose(**coords) if pose is None else pose

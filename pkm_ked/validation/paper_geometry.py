@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..pose import JointState, LimbState, Pose
+from ..model.pose import JointState, LimbState, Pose
 
 __all__ = ["SprintZ3Geometry", "PAPER", "paper_platform", "paper_pose"]
 
@@ -50,7 +50,7 @@ def paper_platform(psi: float, theta: float, p_z: float, geo: SprintZ3Geometry =
 
 def paper_pose(psi: float = 0.0, theta: float = 0.0, p_z: float = 0.875, *,
                branch: str = "lower", geo: SprintZ3Geometry = PAPER) -> Pose:
-    """A :class:`~pkm_ked.pose.Pose` from the paper's equations (joints P at A_i, R at C_i,
+    """A :class:`~pkm_ked.model.pose.Pose` from the paper's equations (joints P at A_i, R at C_i,
     S at B_i; keys ``limb<i>.P|R|S``). ``branch``: ``"lower"`` (carriage between the base plane
     and the platform) or ``"upper"`` (beyond it)."""
     p, R0, phi = paper_platform(psi, theta, p_z, geo)

@@ -114,7 +114,7 @@ class PolishingResult(CaseResult):
 
 
 def _static_at(robot, q: dict, table2: dict):
-    from ..condense import cartesian_stiffness
+    from ..solvers.condense import cartesian_stiffness
     from ..solvers.static import solve_static
 
     pose = robot.pose(x=q["x"], y=q["y"], z=q["z"])
@@ -301,7 +301,7 @@ def format_report(result: PolishingResult) -> str:
         "(`table1.csv` D-H, `table2.csv` structure parameters, `motion_errors.csv` the published error bands). "
         "Model: **`robots/polishing_5dof.yaml`** (every value the paper does not give is an assumption listed "
         "in its `source:` block, repeated in §5). Solver: `pkm_ked.solvers.static.solve_static`, stiffness "
-        "`pkm_ked.condense.cartesian_stiffness`.",
+        "`pkm_ked.solvers.condense.cartesian_stiffness`.",
         "",
         "Scope: the **quasi-static** part only — the start (t = 0) of the Eq. (38) trajectory, the weights and "
         "the polishing force. Eq. (38) prints y = 300 cos(0.01πt); read here as **y = 300 sin(0.01πt)** (with "

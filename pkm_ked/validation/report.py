@@ -131,13 +131,13 @@ def write_sprint_z3_report(result, out_dir: Path) -> Path:
            "`source:` block, steel limbs of 13.816 kg each under gravity and the platform the rest of the "
            "178.65 kg); and **`robots/sprint_z3_identified.yaml`** (generated here: the massless-limb file "
            "with the two identified parameters, see §3). Solver: "
-           "`pkm_ked.solvers.static.solve_static`; audit: `pkm_ked.audit`.",
+           "`pkm_ked.solvers.static.solve_static`; audit: `pkm_ked.validation.audit`.",
            "",
            "Verdicts (`pkm_ked/validation/status.py`): **reproduced** — within the stated tolerance, no "
            "parameter fitted to it; **identified** — matched only after fitting parameters the paper leaves "
            "out (named below; a number used for a fit never counts as reproduced); **inconsistent** — no "
            "model consistent with the stated geometry and load can give it (evidence: an equilibrium "
-           "residual computed by `pkm_ked.audit`, or a symmetry argument evaluated on the library's "
+           "residual computed by `pkm_ked.validation.audit`, or a symmetry argument evaluated on the library's "
            "compliance). Tolerance for reproduction: |model − paper| ≤ 0.5 % |paper| + 1e-6 × the table's "
            "largest entry (the paper gives its inputs to 2–3 digits and does not state g).",
            "",
@@ -171,7 +171,7 @@ def write_sprint_z3_report(result, out_dir: Path) -> Path:
            "**The joint reactions of the rigid problem depend on geometry and load only.** Each PRS limb "
            "transmits at S a force along u and w only (the free R axis forbids f_v), three limbs give six "
            "unknowns for six platform equations: statically determinate. The solver's reactions against the "
-           f"rigid determinate solution (`pkm_ked.audit.determinate_reactions`): {fmt(det['vs_rigid_determinate_N'])} N "
+           f"rigid determinate solution (`pkm_ked.validation.audit.determinate_reactions`): {fmt(det['vs_rigid_determinate_N'])} N "
            f"(reactions up to {fmt(det['reaction_scale_N'])} N). With every stiffness scaled:",
            "",
            "| variant | max reaction change (N, N·m) | platform translation (m) |",

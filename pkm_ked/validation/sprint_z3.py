@@ -9,7 +9,7 @@ one verdict (:mod:`.status`), computed here from the library:
   assumptions its ``source`` block lists), generated from it by :mod:`.variants`, solved by
   :func:`pkm_ked.solvers.static.solve_static`; the identified model is
   ``robots/sprint_z3_identified.yaml`` (:mod:`.identify`);
-* reaction tables are audited against equilibrium by :mod:`pkm_ked.audit` with the pose's
+* reaction tables are audited against equilibrium by :mod:`pkm_ked.validation.audit` with the pose's
   geometry and the stated load;
 * symmetry arguments are evaluated on the library's Cartesian stiffness.
 
@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..audit import (audit_reactions, audit_readings, determinate_reactions, platform_load,
+from .audit import (audit_reactions, audit_readings, determinate_reactions, platform_load,
                      read_reaction_table, table_from_reactions)
 from ..outputs import save_figure
 from .identify import (identify_sprint_z3, other_branch, ratio_is_stiffness_independent, vary,
@@ -156,7 +156,7 @@ def kinematics_crosscheck(robot, poses) -> dict:
 def determinacy_check(robot, pose, factors=(0.1, 10.0)) -> dict:
     """Reactions at ``pose`` with every stiffness scaled (limb EI only, all beam sections, all
     joint springs, by each factor) against the stated model's and the rigid determinate
-    solution (:func:`pkm_ked.audit.determinate_reactions`): the largest difference, N."""
+    solution (:func:`pkm_ked.validation.audit.determinate_reactions`): the largest difference, N."""
     from ..solvers.static import solve_static
 
     base = solve_static(robot, pose)
@@ -217,7 +217,7 @@ def reaction_maps(robot, *, thetas_deg=None, psis_deg=None, p_z: float = 0.875,
     sgn = np.array([su, su * sw, sw], dtype=float)
     t0 = time.time()
     if method == "sweep":
-        from ..results_xr import stacked
+        from ..results.dataset import stacked
         from ..solvers.sweep import sweep
 
         for th, ps in ((thetas[-1], psis[0]), (thetas[-1], psis[psis.size // 3]), (thetas[0], psis[0])):
@@ -414,7 +414,7 @@ def run_sprint_z3(*, out_dir: Path | None = None, figures: bool = True, maps: bo
                   write_identified: bool = True, robot_file: Path | None = None,
                   map_grid: dict | None = None, progress=None) -> SprintZ3Result:
     """Compute every verdict of the Sprint Z3 validation (see the module doc)."""
-    from ..condense import cartesian_stiffness
+    from ..solvers.condense import cartesian_stiffness
     from ..solvers.static import solve_static
     from ..topology import load_robot
 

@@ -21,7 +21,7 @@ import pytest
 
 from fault_helpers import SPRINT, digest, finish, shm_leftovers, start, wait_no_tagged, wait_paused
 from pkm_ked.outputs import INCOMPLETE_MARK
-from pkm_ked.results_xr import load_dataset, stacked
+from pkm_ked.results.dataset import load_dataset, stacked
 
 pytestmark = pytest.mark.skipif(not hasattr(signal, "SIGKILL") or not Path("/proc").is_dir(),
                                 reason="POSIX signals and /proc needed")
@@ -34,7 +34,7 @@ EXIT = {signal.SIGINT: 130, signal.SIGTERM: 143, signal.SIGKILL: -signal.SIGKILL
 @pytest.fixture(scope="module")
 def old_output(tmp_path_factory):
     """A valid earlier sweep (another grid) to be overwritten: bytes to compare against."""
-    from pkm_ked.results_xr import save_dataset
+    from pkm_ked.results.dataset import save_dataset
     from pkm_ked.solvers.sweep import sweep
     from pkm_ked.topology import load_robot
 

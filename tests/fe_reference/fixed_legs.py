@@ -18,7 +18,7 @@ import dataclasses
 
 import numpy as np
 
-from pkm_ked.model import Joint, Limb, Origin, RigidLink, SpringSet
+from pkm_ked.model.robot import Joint, Limb, Origin, RigidLink, SpringSet
 
 
 def _tube_radii(section, spec) -> tuple[float, float]:

@@ -1,6 +1,6 @@
 """An independent OpenSees model of a robot at a pose: the cross-check of pkm_ked's statics.
 
-Built from :class:`pkm_ked.model.Robot` and :class:`pkm_ked.pose.Pose` alone (no pkm_ked
+Built from :class:`pkm_ked.model.robot.Robot` and :class:`pkm_ked.model.pose.Pose` alone (no pkm_ked
 assembly, element or solver code), with OpenSees' own elements and constraints:
 
 * **Elastic links**: one OpenSees element per ``ElasticLink.sections`` entry, nodes evenly
@@ -180,7 +180,7 @@ def solve_opensees(robot, pose, *, gravity=True, wrench=None, point=None,
     rotations) with penalty springs, even where an exact coupling exists (to test the two
     against each other).
     """
-    from pkm_ked.model import ElasticLink, RigidLink  # model only: no pkm_ked algorithms
+    from pkm_ked.model.robot import ElasticLink, RigidLink  # model only: no pkm_ked algorithms
 
     ops = import_opensees()
     ops.wipe()

@@ -79,7 +79,7 @@ def _fingerprint(robot):
     """The robot's description (file line dropped) and its home deflection under gravity."""
     import numpy as np
 
-    from pkm_ked.describe import describe_robot
+    from pkm_ked.diagnostics.describe import describe_robot
     from pkm_ked.solvers.static import solve_static
 
     text = "\n".join(l for l in describe_robot(robot).splitlines() if not l.startswith("file:"))

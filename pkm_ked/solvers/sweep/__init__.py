@@ -2,7 +2,7 @@
 
 ``sweep(robot, grid, fixed)`` solves every combination of the grid's coordinate values
 (the robot's independent pose coordinates, SI) and returns an :class:`xarray.Dataset`
-(:mod:`pkm_ked.results_xr`). The poses are cut into chunks of whole grid rows; each chunk
+(:mod:`pkm_ked.results.dataset`). The poses are cut into chunks of whole grid rows; each chunk
 is solved on a leading batch axis (:mod:`.core`): vectorized loop closure
 (:mod:`.batch_kinematics`), limbs condensed in their own frames onto the platform
 interface (:mod:`.batch_limbs`; a pose-invariant limb once per sweep), batched 6x6 solves
@@ -179,9 +179,9 @@ def sweep_arrays(robot, ind: np.ndarray, *, outputs=("displacement", "reactions"
 
 
 def pose_flags(robot, ind: np.ndarray, arrays: dict) -> np.ndarray:
-    """(N,) int8 bits of :data:`pkm_ked.results_xr.FLAGS` for the poses ``ind``; warns
+    """(N,) int8 bits of :data:`pkm_ked.results.dataset.FLAGS` for the poses ``ind``; warns
     (:class:`~pkm_ked.errors.PkmKedWarning`) about near-singular computed poses."""
-    from ...results_xr import FLAGS
+    from ...results.dataset import FLAGS
     from ...tolerances import tolerances
 
     flags = np.where(outside_range(robot, ind), FLAGS["outside_range"], 0).astype(np.int8)
@@ -222,7 +222,7 @@ def sweep(robot, grid: Mapping, fixed: Mapping | None = None, *,
     ``tolerances.near_singular_rcond``) are marked ``near_singular`` in ``pose_flags`` and a
     :class:`~pkm_ked.errors.PkmKedWarning` with the worst condition number is issued.
     """
-    from ...results_xr import build_dataset
+    from ...results.dataset import build_dataset
 
     grid, full_fixed, ind = grid_poses(robot, grid, fixed, check_range=check_range)
     row = int(list(grid.values())[-1].size) if grid else 1

@@ -32,7 +32,7 @@ from ...errors import KinematicsError
 from ...kinematics.chain import LimbSpec, RobotSpec, compile_robot
 from ...kinematics.state import PARALLEL_SIN
 from ...kinematics.telescopic import stroke_violation, telescopic_joints
-from ...model import ElasticLink
+from ...model.robot import ElasticLink
 from ...rotations import euler_matrix, euler_rate_matrix
 from ...tolerances import tolerances as _tol
 from . import fastkin as _fastkin
@@ -621,7 +621,7 @@ def _limb_state(ls: LimbSpec, fr, q: np.ndarray, p: np.ndarray, R: np.ndarray) -
 
 
 def pose_from_batch(robot, bp: BatchPoses, i: int):
-    """The :class:`pkm_ked.pose.Pose` of pose ``i`` of a batch (for the per-pose path)."""
+    """The :class:`pkm_ked.model.pose.Pose` of pose ``i`` of a batch (for the per-pose path)."""
     from ...kinematics.chain import LimbFrames
     from ...kinematics.solve import _build_pose
 

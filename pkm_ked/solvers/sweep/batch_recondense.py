@@ -42,7 +42,7 @@ from ... import elements
 from ...assembly import assemble_limb
 from ...assembly.bodies import ROTARY_INERTIA
 from ...assembly.dofs import NODE_TOL_M, Body
-from ...inertia import overlap_inertia
+from ...model.inertia import overlap_inertia
 
 __all__ = ["LimbStructure", "limb_structure", "recondense_batch", "FIELDS"]
 

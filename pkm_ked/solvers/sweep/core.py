@@ -38,8 +38,8 @@ from ...assembly import assemble, assemble_limb
 from ...assembly.dofs import Body
 from ...errors import KinematicsError, SolverError
 from ...kinematics.telescopic import telescopic_joints
-from ...model import DIRECTIONS
-from ...pose import JointState, LimbState, LinkState
+from ...model.robot import DIRECTIONS
+from ...model.pose import JointState, LimbState, LinkState
 from ...tolerances import tolerances as _tol
 from .batch_kinematics import BatchPoses, hat_b, solve_batch
 from .batch_limbs import LimbCondensed, condense_limb, same_condensed

@@ -1,6 +1,6 @@
 """The reference path of a sweep: every pose solved on its own with the single-pose API
 (:func:`pkm_ked.kinematics.solve_pose`, :func:`pkm_ked.solvers.static.solve_load`,
-:func:`pkm_ked.condense.platform_stiffness`, :func:`pkm_ked.solvers.modal.modes_of`), one
+:func:`pkm_ked.solvers.condense.platform_stiffness`, :func:`pkm_ked.solvers.modal.modes_of`), one
 assembly and one factorization per pose. Same output arrays as :func:`.core.solve_chunk`."""
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ __all__ = ["solve_chunk_loop"]
 
 def solve_chunk_loop(plan, ind: np.ndarray) -> dict:
     from ...assembly import assemble, reduce
-    from ...condense import platform_stiffness
+    from ..condense import platform_stiffness
     from ...kinematics import compile_robot, joint_limit_violations, solve_pose
     from ...kinematics.jacobian import _at
     from ...tolerances import tolerances as _tol

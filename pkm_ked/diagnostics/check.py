@@ -19,8 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import KinematicsError, SolverError
-from .tolerances import tolerances as _tol
+from ..errors import KinematicsError, SolverError
+from ..tolerances import tolerances as _tol
 
 __all__ = ["Finding", "check_robot", "massless_bodies"]
 
@@ -44,8 +44,8 @@ class Finding:
 def massless_bodies(asm, elim=None, M_r=None) -> tuple[int, list[str]]:
     """(number of massless dof, keys of the bodies that carry them): the null space of the
     reduced mass matrix (dense, models up to a few thousand dof)."""
-    from .assembly.system import _body_shares, _char_length
-    from .solvers.modal import reduced_matrices
+    from ..assembly.system import _body_shares, _char_length
+    from ..solvers.modal import reduced_matrices
 
     if M_r is None:
         elim, _, M_r = reduced_matrices(asm)
@@ -97,9 +97,9 @@ def _blamed(robot, err: SolverError) -> tuple[str | None, str | None]:
 
 def check_robot(robot) -> list[Finding]:
     """The findings at the home pose (see the module doc), errors first."""
-    from .assembly import assemble, reduce
-    from .kinematics import singularity, solve_pose
-    from .kinematics.limits import joint_limit_violations
+    from ..assembly import assemble, reduce
+    from ..kinematics import singularity, solve_pose
+    from ..kinematics.limits import joint_limit_violations
 
     out: list[Finding] = []
     try:

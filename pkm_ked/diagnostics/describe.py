@@ -8,15 +8,15 @@ from __future__ import annotations
 
 import math
 
-from .model import DIRECTIONS, ElasticLink, Joint, Robot
-from .topology.checks import CLOSURE_EQUATIONS
+from ..model.robot import DIRECTIONS, ElasticLink, Joint, Robot
+from ..topology.checks import CLOSURE_EQUATIONS
 
 __all__ = ["describe_robot", "robot_json_schema", "dof_counts"]
 
 
 def robot_json_schema() -> dict:
     """JSON Schema of the robot file (for ``pkm-ked schema``)."""
-    from .topology import robot_json_schema as schema
+    from ..topology import robot_json_schema as schema
 
     return schema()
 

@@ -26,7 +26,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 
-from .errors import SolverError
+from ..errors import SolverError
 
 __all__ = ["CraigBampton", "craig_bampton", "limb_craig_bampton", "reduced_eigenvalues"]
 
@@ -89,8 +89,8 @@ def limb_craig_bampton(robot, pose, limb: str, n_modes: int | None = None):
     ``n_modes`` lowest fixed-interface modes (None: all). Returns a
     :class:`pkm_ked.solvers.sweep.batch_limbs.LimbCondensed` (``K_w``, ``M_bb``, ``omega2``,
     ``M_eb``, and the reaction maps)."""
-    from .assembly import assemble
-    from .solvers.sweep.batch_limbs import condense_limb
+    from ..assembly import assemble
+    from .sweep.batch_limbs import condense_limb
 
     asm = assemble(robot, pose)
     sub = asm.limb(limb)

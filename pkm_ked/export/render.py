@@ -12,7 +12,7 @@ mode and the scale.
 A displacement field is anything with ``nodes`` (limb name -> an object with ``positions``
 (n, 3) m and ``displacements`` (n, 6): u v w m, rx ry rz rad, base frame; or a pair of such
 arrays) and ``platform_displacement`` (6,) (at the reference point, base frame): a
-:class:`pkm_ked.results.StaticResult` is one, and so is a mode shape giving the same fields.
+:class:`pkm_ked.results.static.StaticResult` is one, and so is a mode shape giving the same fields.
 """
 
 from __future__ import annotations
@@ -23,10 +23,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .export import meshes as M
-from .export.tree import COLORS
-from .model import ElasticLink, Robot
-from .pose import Pose
+from . import meshes as M
+from .tree import COLORS
+from ..model.robot import ElasticLink, Robot
+from ..model.pose import Pose
 
 __all__ = ["NodalField", "as_field", "mode_field", "RenderInfo", "render", "auto_scale", "caption",
            "render_readme_images", "README_POSES", "deformed_meshes"]
@@ -255,7 +255,7 @@ def _up_axis(robot: Robot, up: str) -> tuple[str, bool]:
         return "xyz"[k], bool(g[k] > 0)
     name = up.lstrip("+-")
     if name not in ("x", "y", "z"):
-        from .errors import ModelError
+        from ..errors import ModelError
 
         raise ModelError("unknown up direction", path="up", expected="x, y, z, -x, -y, -z or gravity", got=repr(up))
     return name, up.startswith("-")
@@ -348,7 +348,7 @@ def render(robot: Robot, pose: Pose, path, *, field=None, scale: float | None = 
     fig.text(0.02, 0.02, text, fontsize=7, va="bottom", ha="left", family="DejaVu Sans")
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    from .outputs import save_figure
+    from ..outputs import save_figure
 
     save_figure(fig, path, dpi=dpi, format="png")
     return RenderInfo(path=path, size_px=(w, h), limits_mm=limits, scale=scale,
@@ -360,10 +360,10 @@ def render_readme_images(out_dir="docs/images", *, root=None) -> list[RenderInfo
     """Render the README pictures: each bundled robot (:data:`README_POSES`) deflected under
     gravity (static solution), auto-magnified, into ``out_dir/<name>.png``. ``root``: the
     repository root holding ``robots/`` (default: this package's parent directory)."""
-    from .solvers.static import solve_static
-    from .topology import load_robot
+    from ..solvers.static import solve_static
+    from ..topology import load_robot
 
-    root = Path(root) if root is not None else Path(__file__).resolve().parent.parent
+    root = Path(root) if root is not None else Path(__file__).resolve().parents[2]
     out = Path(out_dir)
     if not out.is_absolute():
         out = root / out

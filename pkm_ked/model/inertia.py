@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .model import ElasticLink, RigidLink
+from .robot import ElasticLink, RigidLink
 
 __all__ = ["MassProperties", "elastic_link_inertia", "rigid_link_inertia", "mesh_inertia", "combine",
            "relative_difference", "overlap_inertia"]

@@ -23,9 +23,9 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
-from .assembly import assemble, eliminate, reduce, rigid_map
-from .assembly.synthesis import point3
-from .errors import SolverError
+from ..assembly import assemble, eliminate, reduce, rigid_map
+from ..assembly.synthesis import point3
+from ..errors import SolverError
 
 __all__ = ["GuyanReduction", "guyan", "cartesian_stiffness", "limb_interface_stiffness",
            "platform_stiffness"]

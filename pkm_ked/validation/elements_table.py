@@ -26,9 +26,9 @@ import numpy as np
 import scipy.linalg
 from scipy.optimize import brentq
 
-from .elements import beam_matrices, n_dofs, sections
-from .elements.sections import Section
-from .material import Material
+from ..elements import beam_matrices, n_dofs, sections
+from ..elements.sections import Section
+from ..model.material import Material
 
 __all__ = [
     "VerificationRow",

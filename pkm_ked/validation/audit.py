@@ -6,7 +6,7 @@ it and the applied load (6 equations), and each massless limb body must be in eq
 under the reactions of the joints at its two ends (the forces sum to zero, the moments about
 the base-side joint's centre sum to zero, and no moment acts about a free axis of that
 joint). :func:`audit_reactions` evaluates these equations for the geometry of a solved
-:class:`~pkm_ked.pose.Pose` and returns each equation's residual with its unit.
+:class:`~pkm_ked.model.pose.Pose` and returns each equation's residual with its unit.
 
 Reading a table needs three conventions that papers often leave implicit; they are
 arguments here and :func:`audit_readings` tries all of them:
@@ -47,8 +47,8 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-from .errors import ModelError
-from .tolerances import tolerances
+from ..errors import ModelError
+from ..tolerances import tolerances
 
 __all__ = [
     "ReactionTable",

@@ -45,12 +45,12 @@ from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
-from .elements.sections import Section
+from ..elements.sections import Section
 from .material import Material
-from .rotations import euler_matrix
+from ..rotations import euler_matrix
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .model_dynamics import Damping, SerialChain
+    from .serial_chain import Damping, SerialChain
 
 __all__ = [
     "JOINT_TYPES",
@@ -344,7 +344,7 @@ class Robot:
     source: dict = field(default_factory=dict)
     file: str | None = None
     text: str = ""
-    #: the tool-side serial chain on the platform (:mod:`pkm_ked.model_dynamics`), or None
+    #: the tool-side serial chain on the platform (:mod:`pkm_ked.model.serial_chain`), or None
     serial_chain: "SerialChain | None" = None
     #: damping of the elastic motion (the file's ``dynamics.damping``), or None
     damping: "Damping | None" = None
@@ -391,7 +391,7 @@ class Robot:
     def pose(self, **coords: float):
         """Solve the pose for the given independent coordinates (SI); see
         :func:`pkm_ked.kinematics.solve_pose`. Missing coordinates take their home values."""
-        from .kinematics import solve_pose
+        from ..kinematics import solve_pose
 
         return solve_pose(self, coords)
 

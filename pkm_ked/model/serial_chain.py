@@ -20,7 +20,7 @@ from typing import Literal
 
 import numpy as np
 
-from .model import Origin, _ro
+from .robot import Origin, _ro
 
 __all__ = ["SerialBody", "SerialJoint", "ToolPoint", "SerialChain", "Damping"]
 

@@ -1,6 +1,6 @@
 """Sweep results as an :class:`xarray.Dataset`: build, save (netCDF4 via h5netcdf), load.
 
-The dataset follows the CF-style rules of :mod:`pkm_ked.cf` (one pint/UDUNITS-parseable unit
+The dataset follows the CF-style rules of :mod:`pkm_ked.results.cf` (one pint/UDUNITS-parseable unit
 per variable, ``long_name`` everywhere, ``Conventions``). Dimensions: the grid's coordinate
 names (in the grid's order), ``axis`` (``"x" "y" "z"``: the components of every 3-vector),
 ``axis2`` (the stiffness's displacement components), ``joint`` (``"<limb>.<joint>"`` keys)
@@ -52,7 +52,7 @@ __all__ = ["build_dataset", "save_dataset", "load_dataset", "stacked", "DOF", "C
 DOF = ("dx", "dy", "dz", "rx", "ry", "rz")
 COMPONENTS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
 #: pose status codes, index = value (the sweep's own list, pkm_ked.solvers.sweep.core.STATUS)
-from .solvers.sweep.core import STATUS  # noqa: E402
+from ..solvers.sweep.core import STATUS  # noqa: E402
 #: what each status code means (the dataset's ``status`` attribute ``flag_descriptions``)
 STATUS_MEANINGS = {
     "ok": "solved; every output computed",
@@ -98,7 +98,7 @@ def build_dataset(robot, grid: dict, fixed: dict, arrays: dict, *, n_modes: int 
     value; ``arrays``: the merged chunk outputs (flat over the grid, C order)."""
     import xarray as xr
 
-    from . import __version__
+    from .. import __version__
 
     names = list(grid)
     shape = tuple(len(np.atleast_1d(grid[n])) for n in names)
@@ -217,7 +217,7 @@ def save_dataset(ds, path) -> Path:
     variable-length strings): a string coordinate such as ``joint`` is written as the
     character-array auxiliary coordinate ``joint_name`` (joint, string<n>) of the dimension
     ``joint``; :func:`load_dataset` turns it back into the ``joint`` coordinate."""
-    from .outputs import atomic_output
+    from ..outputs import atomic_output
 
     path = Path(path)
     labels = [d for d in ds.dims if d in ds.coords and ds[d].dtype.kind in "UO"]

@@ -1,6 +1,6 @@
 """Maps of sweep results (matplotlib, Agg backend): polar maps over (tilt, azimuth).
 
-:func:`plot_polar_map` draws one variable of a sweep Dataset (:mod:`pkm_ked.results_xr`)
+:func:`plot_polar_map` draws one variable of a sweep Dataset (:mod:`pkm_ked.results.dataset`)
 with ``pcolormesh`` on a ``projection="polar"`` axis directly — the azimuth coordinate
 (e.g. psi) as the polar angle and the tilt (e.g. theta) as the radius, in degrees — since
 xarray's own plotting on a polar axis draws a thin wedge. Poses whose status is not ``ok``
@@ -117,7 +117,7 @@ def plot_polar_map(ds, var: str, *, radius: str = "theta", angle: str = "psi", s
     ax.set_title(title or label, pad=16, fontsize=10)
     if path is not None:
         Path(path).parent.mkdir(parents=True, exist_ok=True)
-        from .outputs import save_figure
+        from ..outputs import save_figure
 
         save_figure(fig, path, dpi=110, bbox_inches="tight")
     if own and path is not None:

@@ -1,0 +1,1 @@
+"""Result objects and their views: static results (JSON, text), sweep datasets (xarray, NetCDF), CF metadata, maps."""
