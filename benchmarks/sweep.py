@@ -7,9 +7,14 @@
 (b) the six lowest natural frequencies: batched reduced (Craig-Bampton) and full models, and
     a loop of single-pose ``modes`` calls;
 (c) peak memory (resource.getrusage maxrss of a child process) of a 10^6-pose sweep done in
-    chunks (displacement and reactions).
+    chunks (displacement and reactions);
+(d) against another commit (``--against REV``, default ``HEAD~1``): that commit checked out in
+    a temporary ``git worktree`` and the same batched statics sweep run by both trees in child
+    processes, alternately, the best of ``--repeats`` runs each; the ratio this tree / REV
+    (both runs in the same minutes on the same machine, so the load affects both alike).
 
-Run: ``python benchmarks/sweep.py [--quick] [--skip-memory] [--workers N]``.
+Run: ``python benchmarks/sweep.py [--quick] [--skip-memory] [--workers N] [--against REV]
+[--only-against]``.
 """
 
 from __future__ import annotations
@@ -62,6 +67,72 @@ def _memory_child(n: int, chunk: int):
     print(f"MEM {ds.status.size} {peak:.1f} {dt:.2f} {ds.nbytes / 1e6:.1f}")
 
 
+_CHILD = """
+import sys, time
+import numpy as np
+import pkm_ked as pk
+n_t, n_p, chunk, reps = (int(a) for a in sys.argv[1:5])
+robot = pk.load_robot("robots/sprint_z3.yaml")
+g = {"theta": np.radians(np.linspace(0.0, 40.0, n_t)), "psi": np.radians(np.linspace(0.0, 360.0, n_p))}
+pk.sweep(robot, {"theta": g["theta"][:3], "psi": g["psi"][:5]}, {"p_z": 0.875},
+         outputs=("displacement", "reactions"))
+best = 0.0
+for _ in range(reps):
+    t = time.perf_counter()
+    pk.sweep(robot, g, {"p_z": 0.875}, outputs=("displacement", "reactions"), chunk_size=chunk)
+    best = max(best, n_t * n_p / (time.perf_counter() - t))
+print("RATE", best, pk.__file__)
+"""
+
+
+def _rate_of_tree(tree: Path, n_t, n_p, chunk, reps) -> tuple[float, str]:
+    """Best poses/s of the batched statics sweep run by the package in ``tree`` (a child
+    process with that tree first on the path, one BLAS thread)."""
+    env = dict(os.environ, PYTHONPATH=str(tree), OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1")
+    res = subprocess.run([sys.executable, "-c", _CHILD, str(n_t), str(n_p), str(chunk), str(reps)],
+                         capture_output=True, text=True, cwd=str(tree), env=env)
+    line = [ln for ln in res.stdout.splitlines() if ln.startswith("RATE")]
+    if not line:
+        raise RuntimeError(f"sweep run in {tree} failed:\n{res.stderr[-2000:]}")
+    _, rate, where = line[0].split(maxsplit=2)
+    if not Path(where).resolve().is_relative_to(tree.resolve()):
+        raise RuntimeError(f"the child imported pkm_ked from {where}, not from {tree}")
+    return float(rate), where
+
+
+def against(rev: str, quick: bool, chunk: int, rounds: int = 3, reps: int = 2) -> None:
+    """(d): this tree vs commit ``rev`` from a temporary git worktree, alternating runs."""
+    import tempfile
+
+    sha = subprocess.run(["git", "rev-parse", "--short", rev], cwd=ROOT, capture_output=True, text=True,
+                         check=True).stdout.strip()
+    n_t, n_p = (41, 73) if quick else (101, 181)
+    with tempfile.TemporaryDirectory() as tmp:
+        old = Path(tmp) / f"pkm_ked-{sha}"
+        subprocess.run(["git", "worktree", "add", "--detach", "-q", str(old), sha], cwd=ROOT, check=True)
+        try:
+            new_r, old_r = [], []
+            for _ in range(rounds):  # alternate, so that a change of load hits both trees
+                old_r.append(_rate_of_tree(old, n_t, n_p, chunk, reps)[0])
+                new_r.append(_rate_of_tree(ROOT, n_t, n_p, chunk, reps)[0])
+        finally:
+            subprocess.run(["git", "worktree", "remove", "--force", str(old)], cwd=ROOT, check=False)
+    head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
+                          text=True).stdout.strip()
+    print(f"\n(d) batched statics sweep, {n_t * n_p} poses, chunks of {chunk}, 1 process, best of "
+          f"{rounds} x {reps} alternating runs")
+    print(f"    this tree ({head}{' + changes' if _dirty() else ''}) {max(new_r):10.0f} poses/s   "
+          f"runs: {', '.join(f'{r:.0f}' for r in new_r)}")
+    print(f"    {sha:<24s} {max(old_r):10.0f} poses/s   runs: {', '.join(f'{r:.0f}' for r in old_r)}")
+    print(f"    ratio this tree / {sha} = {max(new_r) / max(old_r):.3f}")
+
+
+def _dirty() -> bool:
+    out = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=ROOT,
+                         capture_output=True, text=True).stdout
+    return bool(out.strip())
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="smaller samples")
@@ -70,9 +141,15 @@ def main(argv=None):
                     help="local processes for the batched sweeps (default: report 1 and 2)")
     ap.add_argument("--memory-child", type=int, default=0, help=argparse.SUPPRESS)
     ap.add_argument("--chunk", type=int, default=8192)
+    ap.add_argument("--against", default="HEAD~1", help="commit to compare the sweep throughput with "
+                    "(section d; '' to skip)")
+    ap.add_argument("--only-against", action="store_true", help="run section (d) only")
     args = ap.parse_args(argv)
     if args.memory_child:
         _memory_child(args.memory_child, args.chunk)
+        return
+    if args.only_against:
+        against(args.against, args.quick, args.chunk)
         return
 
     from pkm_ked.kinematics import solve_pose
@@ -174,6 +251,8 @@ def main(argv=None):
                   f"(result Dataset {float(nbytes):.0f} MB), {float(dt):.1f} s = {int(npose) / float(dt):.0f} poses/s")
         else:
             print("\n(c) memory run failed:\n" + res.stderr[-2000:])
+    if args.against:
+        against(args.against, args.quick, args.chunk)
 
 
 if __name__ == "__main__":
