@@ -80,6 +80,8 @@ def register(app: typer.Typer) -> None:
         save_every: Optional[str] = typer.Option(None, "--save-every", help="output interval, e.g. 10ms (default every step)"),
         knot_tol: float = typer.Option(0.02, "--knot-tol", help="allowed change of the matrices between refreshes"),
         quiet: bool = typer.Option(False, "--quiet", help="no progress bar"),
+        clearance: bool = typer.Option(False, "--clearance", help="the robot file's bearing clearances active (nonlinear contact dynamics)"),
+        clearance_method: str = typer.Option("implicit", "--clearance-method", help="with --clearance: implicit (trapezoidal, Newton) | explicit (DOP853)"),
     ):
         """Integrate the elastic motion along a trajectory (KED) and write it as NetCDF."""
         from rich.console import Console
@@ -98,13 +100,21 @@ def register(app: typer.Typer) -> None:
         with Progress(TextColumn("[bold]simulate"), BarColumn(), TextColumn("{task.percentage:>5.1f} %"),
                       TimeRemainingColumn(), console=console, disable=quiet) as bar:
             task = bar.add_task("simulate", total=1.0)
+            extra = ({"clearance": True, "clearance_options": {"method": clearance_method}}
+                     if clearance else {})
             ds = run(robot, traj, T, h, method=method, rho_inf=rho_inf, save_every=se,
-                     knot_tol=knot_tol, out=out, progress=lambda f: bar.update(task, completed=f))
+                     knot_tol=knot_tol, out=out, progress=lambda f: bar.update(task, completed=f),
+                     **extra)
         tr = ds.platform_translation.values * 1e3
         typer.echo(f"wrote {out}: {ds.time.size} instants, {ds.attrs['n_knots']} knots "
                    f"(tolerance {knot_tol}, met: {bool(ds.attrs['knot_tol_met'])}); platform "
                    f"translation error x {tr[:, 0].min():.4g}..{tr[:, 0].max():.4g} mm, "
                    f"z {tr[:, 2].min():.4g}..{tr[:, 2].max():.4g} mm")
+        if clearance:
+            a = ds.attrs
+            typer.echo(f"clearance: {ds.sizes['bearing']} bearings, {a['impacts']} impacts; "
+                       f"{a['steps']} steps ({a['rejected']} rejected), step "
+                       f"{a['step_min_s']:.3g}..{a['step_max_s']:.3g} s (mean {a['step_mean_s']:.3g} s)")
         if plot is not None:
             plot_run(ds, plot)
             typer.echo(f"wrote {plot}")

@@ -500,7 +500,7 @@ def simulate(robot, trajectory, t_end, dt, *, damping="file", method: str = "new
              rho_inf: float = 0.8, outputs=OUTPUTS, save_every=None, knot_tol: float = 0.02,
              rigid_dt=None, frozen: bool = False, wrench=None, serial_model: str = "recursive",
              initial: str = "static", out=None, progress=None, motion=None,
-             check_range: bool = True, load_dt=None):
+             check_range: bool = True, load_dt=None, clearance=False, clearance_options=None):
     """The elastic motion of ``robot`` along ``trajectory`` from t = 0 to ``t_end`` with step
     ``dt`` (s); see the module doc. Returns an ``xarray.Dataset`` with a ``time`` dimension
     (every ``save_every`` s, default every step) and an ``axis`` (x, y, z) dimension:
@@ -522,8 +522,25 @@ def simulate(robot, trajectory, t_end, dt, *, damping="file", method: str = "new
     by cubic splines (default: every step, exact).
     ``check_range``: stop (KinematicsError naming the time) where a coordinate leaves its
     declared range; an unreachable pose always stops, naming the time and the limb.
+    ``clearance``: True (the robot file's bearing clearances, their nominal values) or a
+    mapping {bearing name: {"radial": m, "axial": m}} overriding some: the coupled nonlinear
+    run of :func:`pkm_ked.clearance.ked.simulate_clearance` (``clearance_options``: its
+    :class:`~pkm_ked.clearance.ked.ClearanceOptions`); False (default): this linear path.
     """
     from ..solvers.matrices import matrices
+
+    if clearance is not False and clearance is not None:
+        from ..clearance.ked import simulate_clearance
+
+        if method != "newmark":
+            raise _bad("with clearance the integrator is chosen by clearance_options['method']",
+                       "method='newmark' (the trapezoidal rule)", repr(method))
+        return simulate_clearance(
+            robot, trajectory, t_end, dt, clearance=clearance, clearance_options=clearance_options,
+            damping=damping, save_every=save_every, outputs=None if outputs is OUTPUTS else outputs,
+            knot_tol=knot_tol, rigid_dt=rigid_dt, frozen=frozen, wrench=wrench,
+            serial_model=serial_model, initial=initial, out=out, progress=progress, motion=motion,
+            check_range=check_range, load_dt=load_dt)
 
     t_end = _positive_time("t_end", t_end)
     dt = _positive_time("dt", dt)
