@@ -66,7 +66,8 @@ def test_cli_validate_writes_report_and_json(tmp_path):
 
     out = tmp_path / "rep"
     js = tmp_path / "out.json"
-    r = CliRunner().invoke(app, ["validate", "polishing-5dof", "--out", str(out), "--json", str(js), "--no-figures"])
+    r = CliRunner().invoke(app, ["validate", "polishing-5dof", "--out", str(out), "--json", str(js), "--no-figures",
+                                  "--t-end", "0"])
     assert r.exit_code == 0, r.output
     text = (out / "REPORT.md").read_text()
     assert text.startswith("<!-- GENERATED") and "Do not edit" in text.splitlines()[0]

@@ -38,10 +38,17 @@ def register(app: typer.Typer) -> None:
         json_out: Optional[Path] = typer.Option(None, "--json", help="write every entry as JSON here"),
         out_dir: Optional[Path] = typer.Option(None, "--out", help="report directory (default validation/<case>/)"),
         figures: bool = typer.Option(True, "--figures/--no-figures", help="draw the PNG figures"),
+        t_end: str = typer.Option("400s", "--t-end", help="polishing-5dof: length of the dynamic run along Eq. (38), e.g. 400s (the paper's; 0 leaves the dynamics out)"),
     ):
         """Regenerate the validation reports (REPORT.md, figures) against the papers."""
         from ..errors import ModelError
         from ..validation.report import run_cases
+        from .simulate import _seconds
+
+        t_end_s = _seconds(t_end, "--t-end")
+        if not (t_end_s >= 0.0 and t_end_s < float("inf")):
+            raise ModelError(f"--t-end must be 0 or a positive time, got {t_end!r}", path="--t-end",
+                             expected="0 or a positive time such as 400s", got=repr(t_end))
 
         if case not in CASES:
             raise ModelError(f"unknown validation case {case!r}", path="case",
@@ -52,7 +59,7 @@ def register(app: typer.Typer) -> None:
         if out_dir is not None:
             check_output_dir(out_dir, option="--out", create=True)
         cases = ("sprint-z3", "polishing-5dof") if case == "all" else (case,)
-        summary = run_cases(cases, json_path=json_out, out_dir=out_dir, figures=figures,
+        summary = run_cases(cases, json_path=json_out, out_dir=out_dir, figures=figures, t_end=t_end_s,
                             progress=lambda msg: typer.echo(msg, err=True))
         for line in summary:
             typer.echo(line)

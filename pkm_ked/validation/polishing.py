@@ -29,7 +29,7 @@ from ..outputs import save_figure
 from .status import CaseResult, Entry, Status, Tolerance
 
 __all__ = ["CASE_DIR", "ROBOT_FILE", "run_polishing", "PolishingResult", "dh_chain", "trajectory",
-           "equivalent_static_load", "format_report", "read_table2"]
+           "equivalent_static_load", "format_report", "read_table2", "read_motion_errors"]
 
 ROOT = Path(__file__).resolve().parents[2]
 CASE_DIR = ROOT / "validation" / "polishing_5dof"
@@ -126,7 +126,10 @@ def _static_at(robot, q: dict, table2: dict):
 
 
 def run_polishing(*, out_dir: Path | None = None, figures: bool = True, robot_file: Path | None = None,
-                  progress=None) -> PolishingResult:
+                  progress=None, t_end: float | None = None, dt: float = 1e-3) -> PolishingResult:
+    """The quasi-static validation at t = 0 and, when ``t_end`` (s) is given, the dynamic one
+    along Eq. (38) over [0, t_end] at step ``dt`` (:mod:`.polishing_dynamics`: Figs. 10-11,
+    their verdicts as ``fig11.*`` entries, the claims in ``sections["dynamics"]``)."""
     from ..solvers.static import solve_static
     from ..topology import load_robot
 
@@ -181,7 +184,7 @@ def run_polishing(*, out_dir: Path | None = None, figures: bool = True, robot_fi
                                    "criterion": "ratio > 10 (the paper's 'much greater'; 'paper' = 1 is the boundary "
                                                 "of 'greater')"}))
     d = res.platform_displacement
-    bands = _read_bands()
+    bands = read_motion_errors()
     context = []
     for name, k in (("position error x", 0), ("position error y", 1), ("position error z", 2),
                     ("angle error x", 3), ("angle error y", 4), ("angle error z", 5)):
@@ -216,12 +219,41 @@ def run_polishing(*, out_dir: Path | None = None, figures: bool = True, robot_fi
     figs = []
     if figures:
         figs = [_plot(sections, out_dir)]
+    if t_end is not None:
+        entries += _dynamics(sections, figs, out_dir=out_dir, figures=figures, robot_file=robot_file,
+                             t_end=t_end, dt=dt, say=say)
     say("polishing-5dof: done")
     return PolishingResult(entries=entries, sections=sections, figures=figs,
                            timings={"total": time.time() - t0})
 
 
-def _read_bands() -> dict:
+def _dynamics(sections, figs, *, out_dir, figures, robot_file, t_end, dt, say) -> list:
+    """Run the dynamic validation into ``sections["dynamics"]`` (and its figures into
+    ``figs``); returns the Fig. 11 verdicts as entries."""
+    from .polishing_dynamics import run
+    from .polishing_dynamics_report import plot_figures
+
+    say(f"polishing-5dof: KED along Eq. (38), {t_end:g} s at dt = {dt:g} s")
+    res, ds = run(t_end, dt, robot_file=robot_file)
+    if figures:
+        figs += plot_figures(ds, out_dir)
+    res.pop("_windows")
+    sections["dynamics"] = res
+    out = []
+    for k, v in res["fig11"].items():
+        out.append(Entry(
+            id="fig11." + k.replace(" ", "_"), paper=v["band_amplitude"], model=v["amplitude"],
+            status=Status.REPRODUCED if v["verdict"] == "consistent" else Status.NOT_REPRODUCED,
+            unit="m" if "position" in k else "rad", label=f"Fig. 11 {k} error amplitude over {t_end:g} s",
+            evidence={"why": f"half range over {t_end:g} s vs the band's: ratio {v['ratio']:.3g} "
+                             "(factor-of-three rule)",
+                      "tolerance": "1/3 <= model / paper <= 3 (validation notes: geometry assumed)",
+                      "band": v["band"], "range": [v["min"], v["max"]], "ratio": v["ratio"]}))
+    return out
+
+
+def read_motion_errors() -> dict:
+    """The published motion-error bands (motion_errors.csv): {quantity: (si_min, si_max)}."""
     lines = [l for l in (CASE_DIR / "motion_errors.csv").read_text().splitlines() if l.strip() and not l.startswith("#")]
     return {r["quantity"]: (float(r["si_min"]), float(r["si_max"])) for r in csv.DictReader(lines)}
 
@@ -291,8 +323,10 @@ def format_report(result: PolishingResult) -> str:
     ld = s["load"]
     d = s["displacement"]["platform_displacement"]
     K = s["stiffness"]["K"]
+    dyn = s.get("dynamics")
     lines = [
-        "# 5-DOF hybrid polishing robot (3UPS/UP) — quasi-static validation report",
+        "# 5-DOF hybrid polishing robot (3UPS/UP) — validation report"
+        + (" (quasi-static and dynamic)" if dyn else " (quasi-static)"),
         "",
         "Paper: *Rigid–flexible coupling dynamics analysis with joint clearance for a 5-DOF hybrid polishing "
         "robot*: §2 (description and coordinate systems, Table I D-H parameters), §4 (rigid–flexible model of "
@@ -300,11 +334,14 @@ def format_report(result: PolishingResult) -> str:
         "Tables as CSV beside this file "
         "(`table1.csv` D-H, `table2.csv` structure parameters, `motion_errors.csv` the published error bands). "
         "Model: **`robots/polishing_5dof.yaml`** (every value the paper does not give is an assumption listed "
-        "in its `source:` block, repeated in §5). Solver: `pkm_ked.solvers.static.solve_static`, stiffness "
+        "in its `source:` block, repeated in §6). Solver: `pkm_ked.solvers.static.solve_static`, stiffness "
         "`pkm_ked.solvers.condense.cartesian_stiffness`.",
         "",
-        "Scope: the **quasi-static** part only — the start (t = 0) of the Eq. (38) trajectory, the weights and "
-        "the polishing force. Eq. (38) prints y = 300 cos(0.01πt); read here as **y = 300 sin(0.01πt)** (with "
+        "Scope: the **quasi-static** state at the start (t = 0) of the Eq. (38) trajectory under the weights and "
+        "the polishing force (§2–4), and "
+        + (f"the **dynamics** along Eq. (38) over {dyn['t_end_s']:g} s: Figs. 10–11 (§5). " if dyn else
+           "not the dynamics (run with `--t-end 0`). ")
+        + "Eq. (38) prints y = 300 cos(0.01πt); read here as **y = 300 sin(0.01πt)** (with "
         "cos the reference point would move on a straight line, the text says a circle), so at t = 0: "
         f"A = ({fmt(s['pose']['trajectory_t0']['x'])}, {fmt(s['pose']['trajectory_t0']['y'])}, "
         f"{fmt(s['pose']['trajectory_t0']['z'])}) m, θ5 = θ6 = 0 (θ7, θ8 = 0 assumed).",
@@ -360,8 +397,8 @@ def format_report(result: PolishingResult) -> str:
         "",
         "## 4. Context: the published motion errors (dynamic, whole trajectory)",
         "",
-        "Not verdicts: the paper's bands come from the dynamic model along the whole trajectory; here they are set "
-        "beside the static deflection at t = 0. With the missing geometry assumed, agreement within a factor of "
+        "Not verdicts (those are §5's): the paper's bands come from the dynamic model along the whole trajectory; "
+        "here they are set beside the static deflection at t = 0. With the missing geometry assumed, agreement within a factor of "
         "three is what can be expected (validation notes).",
         "",
         "| quantity | published band | static deflection at t = 0 | within band | within ×3 |",
@@ -374,9 +411,17 @@ def format_report(result: PolishingResult) -> str:
         "",
         "![static deflection and reactions](static_t0.png)",
         "",
-        "## 5. Assumptions",
+        *(_dynamic_section(dyn) if dyn else ["## 5. Dynamics", "", "Not run (`--t-end 0`).", ""]),
+        "## 6. Assumptions",
         "",
         *[f"- `{a['path']}`: {a['value']} — {' '.join(str(a['reason']).split())}" for a in s["assumptions"]],
         "",
     ]
     return "\n".join(lines)
+
+
+def _dynamic_section(dyn: dict) -> list:
+    from .polishing_dynamics_report import format_markdown
+
+    text = format_markdown(dyn).replace("## Dynamics along", "## 5. Dynamics along", 1)
+    return text.splitlines() + [""]

@@ -349,9 +349,10 @@ def _shown(path: Path) -> Path:
 
 
 def run_cases(cases, *, json_path: Path | None = None, out_dir: Path | None = None, figures: bool = True,
-              progress=None, root: Path | None = None) -> list[str]:
+              progress=None, root: Path | None = None, t_end: float | None = None) -> list[str]:
     """Run the named cases, write their REPORT.md (and figures) and optionally one JSON file.
-    Returns summary lines. Everything is written under ``out_dir`` (several cases: one
+    Returns summary lines. ``t_end`` (s): the polishing case's dynamic run along Eq. (38)
+    (default :data:`.polishing_dynamics.DEFAULT_T_END`, the paper's 400 s; 0 leaves it out). Everything is written under ``out_dir`` (several cases: one
     subdirectory each), by default ``validation/<case>/`` under ``root`` (default the current
     directory) -- never into the installed package's tree."""
     say = progress or (lambda m: None)
@@ -373,7 +374,10 @@ def run_cases(cases, *, json_path: Path | None = None, out_dir: Path | None = No
 
             d = Path(sub or Path(root or Path.cwd()) / "validation" / CASE_DIR.name)
             d.mkdir(parents=True, exist_ok=True)
-            res = run_polishing(out_dir=d, figures=figures, progress=say)
+            from .polishing_dynamics import DEFAULT_T_END
+
+            te = DEFAULT_T_END if t_end is None else float(t_end)
+            res = run_polishing(out_dir=d, figures=figures, progress=say, t_end=te if te > 0 else None)
             path = write_polishing_report(res, d)
         else:
             raise ValueError(case)
@@ -383,6 +387,9 @@ def run_cases(cases, *, json_path: Path | None = None, out_dir: Path | None = No
                        f"({time.time() - t0:.1f} s)")
         for e in res.entries:
             summary.append(f"  {e.id:<28} {e.status.value:<14} paper {fmt(e.paper):>12}  model {fmt(e.model):>12}")
+        for c in res.sections.get("dynamics", {}).get("claims", []):
+            verdict = {True: "holds", False: "does not hold", None: "not decidable"}[c["holds"]]
+            summary.append(f"  claim: {verdict:<14} {c['claim']}")
     if json_path is not None:
         write_text(json_path, json.dumps(_jsonable(payload), indent=2))
         summary.append(f"JSON: {json_path}")
