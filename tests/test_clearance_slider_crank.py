@@ -91,12 +91,15 @@ def test_slider_acceleration_converges_to_ideal_joint_fine():
     assert errs[2] < 5e-4, errs
 
 
+@pytest.mark.parametrize("h_fixed", [None, H_EXUDYN], ids=["adaptive", "fixed_step"])
 @pytest.mark.parametrize("mu", [0.0, 0.03])
-def test_transient_window_matches_exudyn(mu):
+def test_transient_window_matches_exudyn(mu, h_fixed):
+    """Adaptive steps (rtol 1e-7), and fixed steps at Exudyn's step (the speed benchmark's
+    same-step comparison), against Exudyn at its fixed step."""
     run_exudyn = _exudyn()
     m = load_slider_crank(MECH, friction=mu)
     tq = 0.25 * 2 * math.pi / m.omega
-    tr = simulate(m, tq, rtol=1e-7)
+    tr = simulate(m, tq, rtol=1e-7, h_fixed=h_fixed)
     ours = window_stats(tr.t, tr.outputs[:, 0], tr.outputs[:, 1], tr.outputs[:, 2], 0.0, tq)
     t, a, f, d = run_exudyn(m, tq, H_EXUDYN)
     ref = window_stats(t, a, f, d, 0.0, tq)

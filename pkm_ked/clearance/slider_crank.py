@@ -18,11 +18,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
-from .bearing import Bearing
-from .integrate import Trajectory, integrate
+from . import jit as J
+from .bearing import Bearing, contact_force
+from .integrate import ContactKernel, Trajectory, integrate
 
 __all__ = ["SliderCrank", "ideal_slider_acceleration", "WindowStats", "window_stats",
            "simulate"]
@@ -96,39 +98,88 @@ class SliderCrank:
         dxs = -l1 * w * math.sin(th) - l2 * math.sin(phi) * dphi
         return np.array([phi, x + dx, dphi, dxs])
 
-    def _contact(self, t: float, phi: float, x: float, dphi: float, dx: float, v0: float):
-        l1, l2, w = self.l1, self.l2, self.omega
-        th = self.theta0 + w * t
-        c, s = math.cos(th), math.sin(th)
-        cp, sp = math.cos(phi), math.sin(phi)
-        ex = l1 * c + l2 * cp - x
-        ey = l1 * s + l2 * sp
-        vx = -l1 * w * s - l2 * sp * dphi - dx
-        vy = l1 * w * c + l2 * cp * dphi
-        st = self.bearing.radial_force(ex, ey, vx, vy, dphi, 0.0, v0)
-        return st, c, s, cp, sp
+    @cached_property
+    def params(self) -> np.ndarray:
+        """The kernels' parameter vector: l1, l2, a, m2, J2, m3, ω, θ0, g, then the bearing's
+        :attr:`Bearing.params` (SI)."""
+        return np.concatenate([[self.l1, self.l2, self.a, self.m2, self.J2, self.m3, self.omega,
+                                self.theta0, self.gravity], self.bearing.params])
+
+    @property
+    def kernel(self) -> ContactKernel:
+        """The compiled form of :meth:`rhs`, :meth:`penetrations` and :meth:`outputs`."""
+        return ContactKernel(_rhs, _penetrations, _outputs, len(OUTPUT_NAMES), self.params)
+
+    @cached_property
+    def _args(self):
+        return J.arguments(self.params)[0]
 
     def rhs(self, t: float, y, v0) -> np.ndarray:
-        phi, x, dphi, dx = y.tolist()
-        st, c, s, cp, sp = self._contact(t, phi, x, dphi, dx, float(v0[0]))
-        l1, w, a, m2 = self.l1, self.omega, self.a, self.m2
-        fx, fy = st.force
-        # Ä = −ω² A; u⊥·Ä = −ω² l1 (−sp c + cp s)
-        uperp_Acc = -w * w * l1 * (-sp * c + cp * s)
-        Q = (-m2 * a * uperp_Acc - m2 * self.gravity * a * cp
-             + self.l2 * (-sp * fx + cp * fy) + st.torque_journal)
-        return np.array([dphi, dx, Q / (self.J2 + m2 * a * a), -fx / self.m3])
+        out = J.output(4)
+        _rhs(float(t), *J.arguments(y, v0), self._args, out)
+        return np.asarray(out, dtype=float)
 
     def penetrations(self, t: float, y):
-        phi, x, dphi, dx = y.tolist()
-        st = self._contact(t, phi, x, dphi, dx, 1.0)[0]
-        return np.array([st.delta]), np.array([st.delta_dot])
+        d, dd = J.output(1), J.output(1)
+        _penetrations(float(t), *J.arguments(y), self._args, d, dd)
+        return np.asarray(d, dtype=float), np.asarray(dd, dtype=float)
 
     def outputs(self, t: float, y, v0) -> tuple:
-        phi, x, dphi, dx = y.tolist()
-        st = self._contact(t, phi, x, dphi, dx, float(v0[0]))[0]
-        return (-st.force[0] / self.m3, math.hypot(*st.force), st.delta, st.force[0],
-                st.force[1])
+        out = J.output(len(OUTPUT_NAMES))
+        _outputs(float(t), *J.arguments(y, v0), self._args, out)
+        return tuple(float(v) for v in out)
+
+
+#: offset of the bearing's parameters in SliderCrank.params
+_B = 9
+
+
+@J.jit("UniTuple(float64, 14)(float64, float64[::1], float64, float64[::1])")
+def _contact(t, y, v0, p):
+    """The journal's contact (the 10 fields of :func:`.bearing.contact_force`), then cos θ,
+    sin θ, cos φ, sin φ."""
+    l1, l2, w = p[0], p[1], p[6]
+    phi, x, dphi, dx = y[0], y[1], y[2], y[3]
+    th = p[7] + w * t
+    c, s = math.cos(th), math.sin(th)
+    cp, sp = math.cos(phi), math.sin(phi)
+    ex = l1 * c + l2 * cp - x
+    ey = l1 * s + l2 * sp
+    vx = -l1 * w * s - l2 * sp * dphi - dx
+    vy = l1 * w * c + l2 * cp * dphi
+    d, dd, fn, ft, nx, ny, fx, fy, tj, tb = contact_force(ex, ey, vx, vy, dphi, 0.0, v0, p, _B)
+    return d, dd, fn, ft, nx, ny, fx, fy, tj, tb, c, s, cp, sp
+
+
+@J.jit(J.RHS)
+def _rhs(t, y, v0, p, out):
+    st = _contact(t, y, v0[0], p)
+    fx, fy, tj, c, s, cp, sp = st[6], st[7], st[8], st[10], st[11], st[12], st[13]
+    l1, l2, a, m2, w = p[0], p[1], p[2], p[3], p[6]
+    # Ä = −ω² A; u⊥·Ä = −ω² l1 (−sp c + cp s)
+    uperp_Acc = -w * w * l1 * (-sp * c + cp * s)
+    Q = -m2 * a * uperp_Acc - m2 * p[8] * a * cp + l2 * (-sp * fx + cp * fy) + tj
+    out[0] = y[2]
+    out[1] = y[3]
+    out[2] = Q / (p[4] + m2 * a * a)
+    out[3] = -fx / p[5]
+
+
+@J.jit(J.PENETRATIONS)
+def _penetrations(t, y, p, d, dd):
+    st = _contact(t, y, 1.0, p)
+    d[0] = st[0]
+    dd[0] = st[1]
+
+
+@J.jit(J.OUTPUTS)
+def _outputs(t, y, v0, p, out):
+    st = _contact(t, y, v0[0], p)
+    out[0] = -st[6] / p[5]
+    out[1] = math.sqrt(st[6] * st[6] + st[7] * st[7])
+    out[2] = st[0]
+    out[3] = st[6]
+    out[4] = st[7]
 
 
 @dataclass(frozen=True)
