@@ -49,6 +49,12 @@ def _quarter(mu=0.0):
     return m, 0.25 * 2 * math.pi / m.omega
 
 
+def _require_compiled():
+    require("numba")
+    if not jit.ENABLED:
+        pytest.skip("compiled kernels disabled by PKM_KED_JIT=0")
+
+
 def _same_run(a, b):
     assert a.stats.as_dict() == b.stats.as_dict()
     np.testing.assert_array_equal(a.t, b.t)
@@ -71,8 +77,7 @@ def test_kernel_and_methods_take_the_same_steps(mu):
 def test_pure_python_fallback_matches_compiled(tmp_path):
     """Without numba (PKM_KED_JIT=0 in a fresh process) the same source runs in Python and gives
     the compiled run's steps and states."""
-    require("numba")
-    assert jit.ENABLED
+    _require_compiled()
     m, tq = _quarter()
     ours = simulate(m, tq, rtol=1e-7)
     out = tmp_path / "run.npz"
@@ -180,7 +185,7 @@ class SliderCrankWithJacobian:
 
 
 def test_kernel_jacobian_replaces_finite_differences():
-    require("numba")  # the kernel (and so its Jacobian) is used only when compiled
+    _require_compiled()  # the kernel (and so its Jacobian) is used only when compiled
     m, tq = _quarter()
     fd = simulate(m, tq, rtol=1e-7)
     an = integrate(SliderCrankWithJacobian(m), m.initial_state(), 0.0, tq, rtol=1e-7,
