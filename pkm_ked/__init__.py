@@ -22,6 +22,7 @@ from .solvers.matrices import Matrices, matrices
 from . import trajectory
 from .serial import serial_wrench
 from .dynamics.simulate import simulate
+from .clearance.robot_monte_carlo import monte_carlo
 
 __version__ = "0.1.0"
 
@@ -46,6 +47,7 @@ __all__ = [
     "trajectory",
     "serial_wrench",
     "simulate",
+    "monte_carlo",
     "Tolerances",
     "tolerances",
 ]

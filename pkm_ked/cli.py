@@ -31,7 +31,7 @@ def _root(version: bool = typer.Option(False, "--version", "-V", is_eager=True, 
     """Kineto-elastodynamics of parallel kinematic machines."""
 
 #: command modules, in the order their commands appear in --help
-COMMAND_MODULES = ("core", "robot", "validate", "export", "sweep", "simulate")
+COMMAND_MODULES = ("core", "robot", "validate", "export", "sweep", "simulate", "monte_carlo")
 
 
 def _register_all() -> None:

@@ -8,7 +8,8 @@ with events, run statistics), :mod:`.ked_model` and :mod:`.ked` (the robot's KED
 bearings' clearance: ``pk.simulate(..., clearance=...)``), :mod:`.slider_crank` and
 :mod:`.mechanism_file` (the benchmark), :mod:`.robot_bearings` (the bearings a robot file
 declares), :mod:`.sampling` and :mod:`.monte_carlo` (Eq. (28)
-sampling, seeded per sample; local or dask execution; xarray results).
+sampling, seeded per sample; local or dask execution; xarray results), :mod:`.robot_monte_carlo`
+(``pk.monte_carlo``: the robot's KED runs with sampled clearances).
 """
 
 from .bearing import Bearing, ContactState
@@ -20,6 +21,8 @@ from .ked import (ClearanceOptions, KedContactProblem, bearing_names, problem_at
 from .mechanism_file import load_slider_crank
 from .robot_bearings import RobotBearing, robot_bearings
 from .monte_carlo import SliderCrankTask, assemble, monte_carlo_samples, run_samples
+from .robot_monte_carlo import RobotTask  # its monte_carlo is pk.monte_carlo (not here: the name
+# would hide the module .monte_carlo)
 from .sampling import (sample_bearings, sample_clearance, sample_rng, sample_robot_clearances,
                        sample_truncated_normal, stochastic_bearings)
 from .normal import LAWS, check_law, hunt_crossley_equivalent, hysteresis_factor, normal_force
@@ -35,4 +38,5 @@ __all__ = [
     "SliderCrankTask", "assemble", "monte_carlo_samples", "run_samples", "sample_clearance",
     "sample_rng", "sample_truncated_normal", "sample_bearings", "sample_robot_clearances",
     "stochastic_bearings", "ClearanceOptions", "KedContactProblem", "bearing_names", "problem_at", "resolve_clearance", "simulate_clearance",
+    "RobotTask",
 ]

@@ -121,13 +121,14 @@ def _stat_attrs(attrs: dict, what: str) -> dict:
 
 def assemble(results: list[dict], time: np.ndarray, seed: int, attrs: dict | None = None, *,
              variables: dict | None = None, coords: dict | None = None,
-             keep_series: bool = True, percentiles=PERCENTILES):
+             keep_series: bool = True, statistics: bool = True, percentiles=PERCENTILES):
     """The per-sample results as an ``xarray.Dataset`` (dim ``sample`` first) with, for every
     series (a variable with a ``time`` dimension), the statistics over the samples:
     ``<name>_mean``, ``_std`` (ddof 1; 0 for one sample), ``_min``, ``_max`` and
     ``<name>_percentile`` (dim ``percentile`` first). ``variables``: name -> (dims, units,
     long_name) of one sample's value (default: () for scalars, ("time",) for 1-D);
-    ``keep_series=False`` keeps the statistics of the series but not the series."""
+    ``keep_series=False`` keeps the statistics of the series but not the series;
+    ``statistics=False`` leaves the statistics out."""
     import xarray as xr
 
     n = len(results)
@@ -148,7 +149,7 @@ def assemble(results: list[dict], time: np.ndarray, seed: int, attrs: dict | Non
                               f"per sample, its description {dims}")
         if "time" not in dims or keep_series:
             data[key] = (("sample",) + dims, vals, va)
-        if "time" not in dims:
+        if "time" not in dims or not statistics:
             continue
         data[f"{key}_mean"] = (dims, vals.mean(axis=0), _stat_attrs(va, "mean"))
         std = vals.std(axis=0, ddof=1) if n > 1 else np.zeros_like(vals[0])
@@ -208,13 +209,13 @@ class SliderCrankTask:
     def variables(self) -> dict:
         t = ("time",)
         return {"radial_clearance": ((), "m", "radial clearance of the piston-pin bearing"),
-                "peak_acceleration": ((), "m s-2", "largest |slider acceleration|"),
+                "peak_acceleration": ((), "m/s^2", "largest |slider acceleration|"),
                 "peak_contact_force": ((), "N", "largest contact force"),
-                "rms_acceleration": ((), "m s-2", "RMS slider acceleration"),
+                "rms_acceleration": ((), "m/s^2", "RMS slider acceleration"),
                 "contact_fraction": ((), "1", "fraction of the time in contact"),
                 "impacts": ((), "1", "number of impacts"),
                 "steps": ((), "1", "integration steps taken"),
-                "slider_acceleration": (t, "m s-2", "slider acceleration"),
+                "slider_acceleration": (t, "m/s^2", "slider acceleration"),
                 "contact_force": (t, "N", "contact force in the piston-pin bearing")}
 
     def __call__(self, index: int, seed: int) -> dict:

@@ -18,7 +18,7 @@ import numpy as np
 from ..topology.schema_clearance import ClearanceDistribution
 
 __all__ = ["sample_rng", "sample_truncated_normal", "sample_clearance", "sample_bearings",
-           "sample_robot_clearances", "stochastic_bearings"]
+           "sample_robot_clearances", "stochastic_bearings", "is_stochastic"]
 
 
 def sample_rng(seed: int, index: int, *sub: int) -> np.random.Generator:
@@ -83,11 +83,15 @@ def sample_robot_clearances(robot, seed: int, index: int) -> dict[str, dict[str,
     return sample_bearings(_bearings(robot), _seed(seed), int(index))
 
 
+def is_stochastic(bearing) -> bool:
+    """Whether a bearing's radial or axial clearance is a distribution with std > 0."""
+    return any(isinstance(v, ClearanceDistribution) and v.std > 0
+               for v in (bearing.spec.radial, bearing.spec.axial))
+
+
 def stochastic_bearings(robot) -> list[str]:
     """The bearings of ``robot`` whose radial or axial clearance is a distribution (std > 0)."""
-    return [b.key for b in _bearings(robot)
-            if any(isinstance(v, ClearanceDistribution) and v.std > 0
-                   for v in (b.spec.radial, b.spec.axial))]
+    return [b.key for b in _bearings(robot) if is_stochastic(b)]
 
 
 def _seed(seed) -> int:
