@@ -163,10 +163,15 @@ def one(stochastic_robot):
 
 
 def test_robot_monte_carlo_identical_for_workers_and_local_cluster(stochastic_robot, one):
+    """1 and 2 local workers, and a LocalCluster of 2 reached by its address alone (no
+    default client in this process: scheduler="local" is the slider-crank test's)."""
     xr = pytest.importorskip("xarray")
     xr.testing.assert_identical(one, _mc(stochastic_robot, workers=2))
-    pytest.importorskip("dask.distributed")
-    xr.testing.assert_identical(one, _mc(stochastic_robot, workers=2, scheduler="local"))
+    distributed = pytest.importorskip("dask.distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        dask = _mc(stochastic_robot, scheduler=cluster.scheduler_address)
+    xr.testing.assert_identical(one, dask)
 
 
 def test_robot_monte_carlo_dataset(stochastic_robot, one):
