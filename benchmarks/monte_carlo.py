@@ -61,7 +61,7 @@ def _robot_runner(n, t_end, dt):
     tmp = Path(tempfile.mkdtemp(prefix="pkm_ked_mc_bench_"))
     robot = pk.load_robot(stochastic_polishing(tmp / "polishing_stochastic.yaml"))
 
-    def run(workers):
+    def run(workers, n=n):
         return pk.monte_carlo(robot, "polishing-eq38", n, 1, t_end=t_end, dt=dt,
                               workers=workers,
                               simulate_options={"clearance_options": {"initial": "centred"}})
@@ -76,7 +76,7 @@ def _crank_runner(n, t_end, dt):
     task = SliderCrankTask(str(MECH), t_end=t_end, n_out=201, mean=5e-4, std=5e-5,
                            truncation=(4e-4, 6e-4))
 
-    def run(workers):
+    def run(workers, n=n):
         return monte_carlo_samples(task, n, 1, workers=workers)
     return run, f"slider-crank, c ~ N(0.5 mm, 0.05 mm) in [0.4, 0.6] mm, {t_end:g} s"
 
@@ -97,18 +97,20 @@ def _cpu() -> float:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--case", choices=("robot", "slider-crank"), default="robot")
-    ap.add_argument("-n", "--samples", type=int, default=6)
+    ap.add_argument("-n", "--samples", type=int, default=None, help="robot: 6; crank: 32")
     ap.add_argument("--t-end", type=float, default=None, help="s (robot: 0.005; crank: T/4)")
     ap.add_argument("--dt", type=float, default=1e-3, help="s, the robot's output step")
     a = ap.parse_args(argv)
     import xarray as xr
 
+    a.samples = a.samples or (6 if a.case == "robot" else 32)
     if a.case == "robot":
         run, what = _robot_runner(a.samples, a.t_end or 0.005, a.dt)
     else:
         run, what = _crank_runner(a.samples, a.t_end, a.dt)
     print(f"Monte Carlo throughput: {what}; {a.samples} samples per run; {os.cpu_count()} "
           f"cores, load average {os.getloadavg()[0]:.1f} (other processes share the cores)")
+    run(1, n=1)  # warm-up, untimed: imports, caches and compiled kernels, before the fork
     rates, results = {}, {}
     for workers in (1, 2):
         t0, c0 = time.perf_counter(), _cpu()
