@@ -207,7 +207,9 @@ def _run_dask(plan, chunks, method, scheduler, tick, results) -> list:
         futs = client.map(run_chunk, [plan_f] * len(chunks), chunks, [method] * len(chunks),
                           pure=False)
         index = {f.key: k for k, f in enumerate(futs)}
-        for fut in dask_completed(futs):
+        # the client's own loop: a Client made with set_as_default=False (an address) is not
+        # the default client that as_completed would otherwise look for ('No clients found')
+        for fut in dask_completed(futs, loop=client.loop):
             k = index[fut.key]
             results[k] = fut.result()
             tick(k)
