@@ -44,6 +44,9 @@ LOADER = {
                                "limbs[0].chain[2].joint.initial"),
     "u_limits_one_pair": ("a list expected", "limbs[0].chain[0].joint.limits[0]"),
     "mesh_too_fine": ("too fine a mesh", "limbs[0].chain[3].link.elastic.elements"),
+    "spring_frame_u_rotations": ("ambiguous spring frame of U joint 'U'", "limbs[0].chain[0].joint.spring_frame"),
+    "spring_frame_across_s": ("turns relative to the limb frame with joint 'S'",
+                              "limbs[0].chain[2].joint.spring_frame"),
 }
 
 

@@ -255,7 +255,7 @@ def _free_rotation_spans(coupling: JointCoupling, axis: np.ndarray) -> bool:
     free = coupling.free_mask[3:]
     if not free.any():
         return False
-    A = coupling.R_base_spring[:, free]
+    A = coupling.R_base_spring_rot[:, free]
     return float(np.sum((A.T @ axis) ** 2)) >= 1.0 - 1e-9
 
 

@@ -174,7 +174,7 @@ def _joints_of(asm, body_key):
 
 
 def _closest_direction(jc, axis, rotational: bool) -> str:
-    d = jc.R_base_spring.T @ axis
+    d = (jc.R_base_spring_rot if rotational else jc.R_base_spring).T @ axis
     k = int(np.argmax(np.abs(d)))
     return DIRECTIONS[3 * rotational + k]
 

@@ -45,6 +45,22 @@ def _spring_text(j: Joint) -> str:
     return ", ".join(parts)
 
 
+def _frame_name(limb, frame: str) -> str:
+    if frame != "limb":
+        return f"{frame} frame"
+    from ..kinematics.spring_frames import limb_frame_index
+
+    return f"limb frame (u, v, w: the child frame of joint {limb.joints[limb_frame_index(limb)].name!r})"
+
+
+def _frames_text(limb, j: Joint) -> str:
+    """Which frames a joint's springs act in (docs/robot_file.md, "Spring frames")."""
+    t, r = j.spring_frames
+    if t == r:
+        return f"springs in {_frame_name(limb, t)}"
+    return f"springs: translations in {_frame_name(limb, t)}, rotations in {_frame_name(limb, r)}"
+
+
 def _coord_text(c) -> str:
     if c.kind == "angle":
         f, unit = 180.0 / math.pi, "deg"
@@ -105,7 +121,7 @@ def describe_robot(robot: Robot) -> str:
                     axis += f" then {[float(a) for a in j.axis2]}"
             lines.append(f"    joint {j.key} [{j.type}]{axis}"
                          + (f" ({', '.join(flags)})" if flags else "")
-                         + f"; springs in {'intermediate' if j.type == 'U' else j.spring_frame} frame: {_spring_text(j)}")
+                         + f"; {_frames_text(limb, j)}: {_spring_text(j)}")
             if k < len(limb.links):
                 link = limb.links[k]
                 if isinstance(link, ElasticLink):

@@ -1,7 +1,8 @@
 """Building the :class:`~pkm_ked.model.pose.Pose` state from a converged solution.
 
 Per joint (:class:`~pkm_ked.model.pose.JointState`): the centre (child-frame origin), parent and
-child frames, the spring frame (``Joint.spring_frame``; a U joint's springs act in its
+child frames, the spring frames (``Joint.spring_frames``, chosen by
+:func:`.spring_frames.spring_rotations`; by default the child frame, a U joint's
 intermediate frame, after the first rotation) and q. The closing joint's parent frame is the
 chain end, its child frame the platform attachment frame; its q is S: the rotation vector of
 child relative to parent; U: (q1, q2) with R_parent^T R_child = Rot(a1, q1) Rot(a2, q2); R:
@@ -19,7 +20,7 @@ frame's y where that x is nearly parallel to the beam; z = x cross y. Rigid: the
 joint's child frame.
 
 Limb frame ``R_base_limb``: the child frame of ``Limb.frame_joint`` (a joint name), else of
-the first R joint, else of the first joint.
+the first R joint, else of the first joint (:func:`.spring_frames.limb_frame_index`).
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ from ..model.robot import ElasticLink
 from ..model.pose import JointState, LimbState, LinkState
 from ..rotations import cross3, log_so3, rot_axis, signed_angle
 from .chain import JointSpec, LimbFrames, LimbSpec
+from .spring_frames import limb_frame_index, spring_rotations
 from .telescopic import stroke_violation, telescopic_joints
 
 __all__ = ["limb_state", "element_frame", "closing_q", "PARALLEL_SIN"]
@@ -82,25 +84,23 @@ def _wrap_q(js: JointSpec, q: np.ndarray) -> np.ndarray:
 
 
 def _joint_states(ls: LimbSpec, fr: LimbFrames, q: np.ndarray, p_A, R_A):
-    out = []
+    qs = []
     for k, js in enumerate(ls.joints):
         if js.closing:
             qj, R_mid = closing_q(js, fr.R_parent[k], R_A)
-            p, R_child = p_A, R_A
             fr.R_child[k], fr.R_mid[k], fr.p_child[k] = R_A, R_mid, p_A
         else:
             qj = _wrap_q(js, q[js.offset:js.offset + js.n_vars])
-            p, R_child, R_mid = fr.p_child[k], fr.R_child[k], fr.R_mid[k]
-            if js.joint.telescopic is not None:
-                p = fr.p_parent[k]  # the gland: where the rod leaves the cylinder
-        if js.type == "U":
-            R_spring = R_mid
-        else:
-            R_spring = fr.R_parent[k] if js.joint.spring_frame == "parent" else R_child
+        qs.append(qj)
+    R_limb = fr.R_child[limb_frame_index(ls.limb)]
+    out = []
+    for k, js in enumerate(ls.joints):
+        p = fr.p_parent[k] if js.joint.telescopic is not None else fr.p_child[k]  # the gland
+        R_t, R_r = spring_rotations(js.joint, fr.R_parent[k], fr.R_child[k], fr.R_mid[k], R_limb)
         out.append(JointState(key=js.joint.key, type=js.type, p_base=np.array(p),
                               R_base_parent=np.array(fr.R_parent[k]),
-                              R_base_child=np.array(R_child), R_base_spring=np.array(R_spring),
-                              q=np.asarray(qj, float)))
+                              R_base_child=np.array(fr.R_child[k]), R_base_spring=np.array(R_t),
+                              R_base_spring_rot=np.array(R_r), q=np.asarray(qs[k], float)))
     return tuple(out)
 
 
@@ -124,15 +124,10 @@ def _link_states(ls: LimbSpec, fr: LimbFrames, joints: tuple[JointState, ...]):
 def _limb_frame(ls: LimbSpec, joints: tuple[JointState, ...]) -> np.ndarray:
     names = [js.joint.name for js in ls.joints]
     fj = ls.limb.frame_joint
-    if fj is not None:
-        if fj not in names:
-            raise ModelError(f"limb {ls.name!r}: frame_joint {fj!r} is not one of its joints {names}",
-                             path=f"limbs[{ls.index}].frame_joint", expected=f"one of {names}", got=fj)
-        return joints[names.index(fj)].R_base_child.copy()
-    for js, st in zip(ls.joints, joints):
-        if js.type == "R":
-            return st.R_base_child.copy()
-    return joints[0].R_base_child.copy()
+    if fj is not None and fj not in names:
+        raise ModelError(f"limb {ls.name!r}: frame_joint {fj!r} is not one of its joints {names}",
+                         path=f"limbs[{ls.index}].frame_joint", expected=f"one of {names}", got=fj)
+    return joints[limb_frame_index(ls.limb)].R_base_child.copy()
 
 
 def limb_state(ls: LimbSpec, fr: LimbFrames, q: np.ndarray, p_A: np.ndarray,

@@ -29,9 +29,11 @@ class JointState:
     child frame's origin, except for a telescopic P joint (its frame origin, the gland).
     ``R_base_parent``: the joint frame before its motion (parent side) -> base.
     ``R_base_child``: after its motion (child side) -> base.
-    ``R_base_spring``: the frame its lumped springs act in (per ``Joint.spring_frame``; for a U
-    joint the intermediate frame, after the first rotation, in which both axes are coordinate
-    axes). ``q``: joint variables (P: (1,) m; R: (1,) rad; U: (2,) rad; S: (3,) rotation vector
+    ``R_base_spring``: the frame its translational springs (tx, ty, tz) act in and
+    ``R_base_spring_rot`` the frame of its rotational springs (rx, ry, rz), per
+    ``Joint.spring_frames`` (:mod:`pkm_ked.kinematics.spring_frames`; by default both the
+    child frame, a U joint's its intermediate frame, after the first rotation, in which both
+    axes are coordinate axes); ``R_base_spring_rot`` not given: ``R_base_spring``. ``q``: joint variables (P: (1,) m; R: (1,) rad; U: (2,) rad; S: (3,) rotation vector
     of child relative to parent, rad; fixed: (0,)).
     """
 
@@ -42,8 +44,11 @@ class JointState:
     R_base_child: np.ndarray
     R_base_spring: np.ndarray
     q: np.ndarray
+    R_base_spring_rot: np.ndarray | None = None
 
     def __post_init__(self):
+        if self.R_base_spring_rot is None:
+            object.__setattr__(self, "R_base_spring_rot", self.R_base_spring)
         _freeze(self)
 
 

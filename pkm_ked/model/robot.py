@@ -26,9 +26,14 @@ platform:
   beam, or ``Link.y_axis`` when given, in that child frame); z = x × y. A section's width runs
   along element y (see :mod:`pkm_ked.elements.sections`).
 
-Joint springs are lumped springs in the joint's spring frame (``Joint.spring_frame``:
-``"child"``, the platform-side body's frame at the joint, or ``"parent"``, the base-side
-body's frame), six directions ordered tx, ty, tz, rx, ry, rz. Each direction is one of:
+Joint springs are lumped springs in the joint's spring frames, six directions ordered tx,
+ty, tz, rx, ry, rz: the translations act in one frame and the rotations in another
+(``Joint.spring_frames``), each one of :data:`SPRING_FRAMES`: ``"parent"`` (the base-side
+body's frame at the joint), ``"child"`` (the platform-side body's), ``"intermediate"`` (a U
+joint's frame after its first rotation, where both its axes are coordinate axes) or
+``"limb"`` (the limb frame u, v, w at the pose, :attr:`Limb.frame_joint`); by default both
+are the child frame, a U joint's the intermediate frame (see docs/robot_file.md, "Spring
+frames"). Each direction is one of:
 ``free`` (a freedom of the joint type that is not actuated: no stiffness), a spring of given
 stiffness (N/m or N·m/rad), or ``rigid`` (a direction given no spring). An actuated joint's
 motion direction is locked: rigid, or the actuator's spring when one is given.
@@ -55,6 +60,7 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = [
     "JOINT_TYPES",
     "DIRECTIONS",
+    "SPRING_FRAMES",
     "Origin",
     "SpringSet",
     "Telescopic",
@@ -73,6 +79,8 @@ JointType = Literal["P", "R", "U", "S", "fixed"]
 JOINT_TYPES: tuple[str, ...] = ("P", "R", "U", "S", "fixed")
 #: order of the six lumped-spring directions in a joint's spring frame
 DIRECTIONS: tuple[str, ...] = ("tx", "ty", "tz", "rx", "ry", "rz")
+#: the frames a joint's springs can act in (see the module doc and docs/robot_file.md)
+SPRING_FRAMES: tuple[str, ...] = ("parent", "child", "intermediate", "limb")
 
 
 def _ro(a) -> np.ndarray:
@@ -171,7 +179,11 @@ class Joint:
     axis2: np.ndarray | None
     actuated: bool
     springs: SpringSet
-    spring_frame: Literal["child", "parent"] = "child"
+    #: frame of the translational springs (tx, ty, tz), one of SPRING_FRAMES; None: the
+    #: default (child; a U joint's intermediate frame)
+    spring_frame: str | None = None
+    #: frame of the rotational springs (rx, ry, rz); None: as ``spring_frame``
+    spring_frame_rotations: str | None = None
     #: joint value(s) used to pick the assembly branch (initial guess of the IK), SI
     initial: tuple[float, ...] = ()
     #: a telescopic P joint's cylinder-and-rod data (None: the stroke is a rigid gap)
@@ -181,6 +193,12 @@ class Joint:
     #: S: the largest angle between the joint frame's z axis on the parent and on the child
     #: side; U: the largest tilt arccos(cos q1 cos q2) of its third axis (rad); None for none
     cone: float | None = None
+
+    @property
+    def spring_frames(self) -> tuple[str, str]:
+        """(translations' frame, rotations' frame), defaults resolved (see ``spring_frame``)."""
+        t = self.spring_frame or ("intermediate" if self.type == "U" else "child")
+        return t, self.spring_frame_rotations or t
 
     @property
     def n_variables(self) -> int:
@@ -244,7 +262,8 @@ class Limb:
     links: tuple[ElasticLink | RigidLink, ...]
     #: the closing joint's child frame relative to the platform frame
     platform_origin: Origin
-    #: limb frame convention for reporting: (u, v, w) axes, see kinematics
+    #: the joint whose child frame is the limb frame (u, v, w): for reporting and for springs
+    #: in the ``"limb"`` frame; None: the first R joint, else the first joint
     frame_joint: str | None = None
 
 
@@ -372,7 +391,7 @@ class Robot:
             put(limb.mount.xyz, limb.mount.rpy, limb.platform_origin.xyz, limb.platform_origin.rpy)
             h.update(f"frame:{limb.frame_joint}".encode())
             for j in limb.joints:
-                h.update(f"{j.name}:{j.type}:{j.spring_frame}".encode())
+                h.update(f"{j.name}:{j.type}:{j.spring_frames}".encode())
                 put(j.origin.xyz, j.origin.rpy, j.axis, j.axis2)
             for link in limb.links:
                 put(getattr(link, "y_axis", None))

@@ -24,8 +24,10 @@ def _list(a):
 class Reaction:
     """The wrench that a joint's base-side (parent) body exerts on its platform-side (child)
     body, at the joint centre. ``force`` N and ``moment`` N*m in the base frame;
-    ``force_local``, ``moment_local`` in the joint's spring frame; ``R_base_joint`` maps
-    that frame to the base frame (``force = R_base_joint @ force_local``). ``spring`` and
+    ``force_local``, ``moment_local`` in the joint's spring frames (translations' and
+    rotations'); ``R_base_joint`` and ``R_base_joint_rot`` map them to the base frame
+    (``force = R_base_joint @ force_local``, ``moment = R_base_joint_rot @ moment_local``;
+    the two are one frame unless the file gives the rotations their own). ``spring`` and
     ``constraint`` split the local wrench (6,) into the part carried by springs and by rigid
     directions (Lagrange multipliers)."""
 
@@ -38,6 +40,11 @@ class Reaction:
     R_base_joint: np.ndarray
     spring: np.ndarray = field(default_factory=lambda: np.zeros(6))
     constraint: np.ndarray = field(default_factory=lambda: np.zeros(6))
+    R_base_joint_rot: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.R_base_joint_rot is None:
+            object.__setattr__(self, "R_base_joint_rot", self.R_base_joint)
 
     @property
     def wrench(self) -> np.ndarray:

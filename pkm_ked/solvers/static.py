@@ -72,7 +72,8 @@ def reactions_from(asm: Assembly, u: np.ndarray, lam: np.ndarray) -> dict:
         base = j.T() @ local
         out[j.key] = Reaction(key=j.key, point=j.p.copy(), force=base[:3], moment=base[3:],
                               force_local=local[:3], moment_local=local[3:],
-                              R_base_joint=j.R_base_spring.copy(), spring=-spring, constraint=-cons)
+                              R_base_joint=j.R_base_spring.copy(), spring=-spring, constraint=-cons,
+                              R_base_joint_rot=j.R_base_spring_rot.copy())
     return out
 
 

@@ -19,15 +19,19 @@ from ..model.robot import (DIRECTIONS, ElasticLink, Joint, Limb, Origin, Payload
                      PoseCoordinate, PoseSpec, RigidLink, Robot, SpringSet, Telescopic)
 from . import schema as S
 from .checks import pose_values
-from .expand import FlatJoint, FlatLimb, FlatLink, free_directions
+from .expand import FlatLimb, FlatLink
+from .spring_frames import free_directions, resolved_frames
 from .yaml_io import Document
 
 __all__ = ["build_robot", "spring_set", "make_section"]
 
 
-def spring_set(j: FlatJoint) -> SpringSet:
-    """The six spring directions of a joint, in its spring frame."""
-    free = free_directions(j.type, j.axis, j.axis2, j.actuated)
+def spring_set(limb: FlatLimb, k: int) -> SpringSet:
+    """The six spring directions of joint ``k`` of ``limb``, in its spring frames (free: the
+    joint's free axes named in those frames, :mod:`.spring_frames`)."""
+    j = limb.joints[k]
+    free = set().union(*(free_directions(limb, k, part, frame)[0] for part, frame in
+                         zip(("translations", "rotations"), resolved_frames(j))))
     status, k = [], []
     for d in DIRECTIONS:
         value = getattr(j.springs, d)
@@ -122,17 +126,20 @@ class _Builder:
                            element=e.element,
                            y_axis=None if e.y_axis is None else np.array(e.y_axis, dtype=float))
 
-    def joint(self, limb: str, j: FlatJoint) -> Joint:
-        return Joint(name=j.name, key=f"{limb}.{j.name}", type=j.type, origin=_origin(j.origin),
+    def joint(self, fl: FlatLimb, k: int) -> Joint:
+        j = fl.joints[k]
+        frame_t, frame_r = resolved_frames(j)
+        return Joint(name=j.name, key=f"{fl.name}.{j.name}", type=j.type, origin=_origin(j.origin),
                      axis=None if j.axis is None else np.array(j.axis, dtype=float),
                      axis2=None if j.axis2 is None else np.array(j.axis2, dtype=float),
-                     actuated=j.actuated, springs=spring_set(j), spring_frame=j.spring_frame or "child",
+                     actuated=j.actuated, springs=spring_set(fl, k), spring_frame=frame_t,
+                     spring_frame_rotations=frame_r,
                      initial=tuple(j.initial), limits=tuple(j.limits), cone=j.cone,
                      telescopic=None if j.telescopic is None else Telescopic(
                          rod_length=j.telescopic.rod_length, overlap=j.telescopic.overlap))
 
     def limb(self, fl: FlatLimb) -> Limb:
-        joints = tuple(self.joint(fl.name, j) for j in fl.joints)
+        joints = tuple(self.joint(fl, k) for k in range(len(fl.joints)))
         links = tuple(self.link(fl.name, ln) for ln in fl.links)
         return Limb(name=fl.name, mount=_origin(fl.mount), joints=joints, links=links,
                     platform_origin=_origin(fl.platform_origin), frame_joint=fl.frame_joint)

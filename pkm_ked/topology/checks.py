@@ -1,7 +1,7 @@
 """Semantic checks of a validated robot file (after the schema): each returns ModelIssues.
 
-Names that must exist (materials, sections, joints), chain structure, springs on free
-directions, axes, pose coordinates, and the mobility count: the unknowns of the loop-closure
+Names that must exist (materials, sections, joints), chain structure, spring frames that
+are not ambiguous and springs on free directions (:mod:`.spring_frames`), axes, pose coordinates, and the mobility count: the unknowns of the loop-closure
 problem (every non-closing joint variable plus the dependent pose coordinates) must equal its
 equations (S 3, U 4, R 5, fixed 6 per closing joint).
 """
@@ -14,7 +14,9 @@ from .. import units as U
 from ..errors import ModelIssue
 from . import schema as S
 from ..rotations import euler_matrix
-from .expand import FlatJoint, FlatLimb, FlatLink, free_directions
+from ..model.robot import SPRING_FRAMES
+from .expand import FlatJoint, FlatLimb, FlatLink
+from .spring_frames import free_directions, resolved_frames
 from .yaml_io import Document
 
 __all__ = ["check", "CLOSURE_EQUATIONS", "element_kinds"]
@@ -94,24 +96,52 @@ def _link(doc: Document, spec: S.RobotFile, link: FlatLink) -> list[ModelIssue]:
     return out
 
 
-def _joint(doc: Document, j: FlatJoint, closing: bool) -> list[ModelIssue]:
+def _spring_frames(doc: Document, limb: FlatLimb, k: int) -> tuple[set[str], list[ModelIssue]]:
+    """(the free directions of joint k in its spring frames, the issues of ambiguous frames)."""
+    j = limb.joints[k]
+    free, out = set(), []
+    for part, frame, given in zip(("translations", "rotations"), resolved_frames(j), j.spring_frames):
+        f, why = free_directions(limb, k, part, frame)
+        free |= f
+        if why is None:
+            continue
+        default = "intermediate" if j.type == "U" else "child"
+        ok = sorted((c for c in SPRING_FRAMES if free_directions(limb, k, part, c)[1] is None),
+                    key=lambda c: c != default)  # the default first: the hint's suggestion
+        path = doc.node(j.path + (j.spring_frame_key, part))[2]
+        pair = resolved_frames(j)
+        fix = {"translations": ok[0] if part == "translations" else pair[0],
+               "rotations": ok[0] if part == "rotations" else pair[1]} if ok else None
+        composite = (j.spring_frame_key == "spring_frame" and j.axis_keys[0] != "axis")
+        out.append(doc.issue(
+            path, f"ambiguous spring frame of {j.type} joint {j.name!r}: {why}, so a spring or "
+            f"rigid direction of that frame would act partly on the joint's free motion",
+            expected=f"{part} in a frame where the joint's free motion is along coordinate "
+            f"axes: {' or '.join(f'the {c} frame' for c in ok) if ok else 'none of ' + ', '.join(SPRING_FRAMES)}",
+            got=f"{part}: {frame}" + (" (the default)" if given is None else ""),
+            hint=(f"write {j.spring_frame_key}: {{translations: {fix['translations']}, rotations: "
+                  f"{fix['rotations']}}} (docs/robot_file.md, Spring frames)" if fix else
+                  "give the springs of this joint in another frame")
+            + ("; the revolute part's springs_R take spring_frame_R" if composite else "")))
+    return free, out
+
+
+def _joint(doc: Document, limb: FlatLimb, k: int) -> list[ModelIssue]:
+    j = limb.joints[k]
+    closing = k == len(limb.joints) - 1
     out = []
     if j.type == "U" and j.axis is not None and j.axis2 is not None:
         if abs(float(np.dot(j.axis, j.axis2))) > 0.5:
             out.append(doc.issue(j.path + (j.axis_keys[1],), "the two axes of a U joint must be "
                                  "perpendicular", expected=f"an axis other than ±{list(j.axis)}",
                                  got=repr(list(j.axis2))))
-    if j.type == "U" and j.spring_frame is not None:
-        out.append(doc.issue(j.path + ("spring_frame",), "spring_frame does not apply to a U joint: "
-                             "its springs act in its intermediate frame (after the first rotation, "
-                             "where both axes are coordinate axes)", expected="no spring_frame key",
-                             got=f"spring_frame: {j.spring_frame}", hint="remove spring_frame; give "
-                             "the springs in the intermediate frame"))
     out += _joint_limits(doc, j)
     if j.actuated and closing:
         out.append(doc.issue(j.path + ("actuated",), "the closing joint cannot be actuated",
                              expected="actuated: false on the last joint of a chain", got="true"))
-    free = free_directions(j.type, j.axis, j.axis2, j.actuated)
+    free, issues = _spring_frames(doc, limb, k)
+    if issues:
+        return out + issues
     for d in ("tx", "ty", "tz", "rx", "ry", "rz"):
         value = getattr(j.springs, d)
         if value is not None and d in free:
@@ -248,7 +278,7 @@ def _limb(doc: Document, spec: S.RobotFile, limb: FlatLimb) -> list[ModelIssue]:
         lseen.add(link.spec.name)
         out += _link(doc, spec, link)
     for k, j in enumerate(joints):
-        out += _joint(doc, j, k == len(joints) - 1)
+        out += _joint(doc, limb, k)
         if getattr(j, "telescopic", None) is not None:
             out += _telescopic(doc, limb, k)
     if limb.frame_joint is not None and limb.frame_joint not in seen:

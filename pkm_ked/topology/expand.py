@@ -15,8 +15,7 @@ from ..rotations import euler_from_matrix, euler_matrix, rot_z
 
 from . import schema as S
 
-__all__ = ["FlatJoint", "FlatLink", "FlatLimb", "expand_limbs", "free_directions",
-           "rotate_origin_z"]
+__all__ = ["FlatJoint", "FlatLink", "FlatLimb", "expand_limbs", "rotate_origin_z"]
 
 
 @dataclass
@@ -30,7 +29,8 @@ class FlatJoint:
     axis2: tuple | None
     actuated: bool
     springs: S.Springs
-    spring_frame: str | None  # None: not given (child; a U joint's intermediate frame)
+    #: (translations' frame, rotations' frame) as written; None: not given (the default)
+    spring_frames: tuple
     initial: tuple
     path: tuple
     springs_path: tuple
@@ -43,6 +43,8 @@ class FlatJoint:
     cone: float | None = None
     #: the file key of limits (a composite_S's R part uses limits_R)
     limits_key: str = "limits"
+    #: the file key of the springs' frames (a composite_S's R part uses spring_frame_R)
+    spring_frame_key: str = "spring_frame"
 
 
 @dataclass
@@ -82,26 +84,9 @@ def rotate_origin_z(o: S.OriginSpec, a: float) -> S.OriginSpec:
     return S.OriginSpec(xyz=xyz, rpy=rpy)
 
 
-def _axis_name(axis) -> str:
-    return "xyz"[int(np.argmax(np.abs(axis)))]
-
-
-def free_directions(joint_type: str, axis, axis2, actuated: bool) -> set[str]:
-    """Directions (tx ... rz) the joint type frees, in its spring frame; the actuated
-    direction is locked, so not free."""
-    if joint_type == "P":
-        free = {"t" + _axis_name(axis)}
-    elif joint_type == "R":
-        free = {"r" + _axis_name(axis)}
-    elif joint_type == "U":
-        free = {"r" + _axis_name(axis), "r" + _axis_name(axis2)}
-    elif joint_type == "S":
-        free = {"rx", "ry", "rz"}
-    else:
-        free = set()
-    if actuated and joint_type in ("P", "R"):
-        free = set()
-    return free
+def _frames(spec) -> tuple:
+    """(translations, rotations) of a file's ``spring_frame`` (None where not given)."""
+    return (None, None) if spec is None else (spec.translations, spec.rotations)
 
 
 def _initial(value) -> tuple:
@@ -134,21 +119,21 @@ def _flat_items(chain: list[S.ChainItem], path: tuple) -> list:
             init = _initial(j.initial)
             items.append(FlatJoint(
                 name=f"{j.name}_R", type="R", origin=j.origin, axis=j.axis, axis2=None,
-                actuated=False, springs=j.springs_R, spring_frame=j.spring_frame,
+                actuated=False, springs=j.springs_R, spring_frames=_frames(j.spring_frame_R),
                 initial=init[:1], path=jp, springs_path=jp + ("springs_R",),
-                limits=_limits(j.limits_R), limits_key="limits_R"))
+                limits=_limits(j.limits_R), limits_key="limits_R", spring_frame_key="spring_frame_R"))
             items.append(FlatLink(j.link, jp + ("link",)))
             offset = tuple(j.offset * c for c in j.axis)
             items.append(FlatJoint(
                 name=j.name, type="U", origin=S.OriginSpec(xyz=offset), axis=j.axis2,
-                axis2=j.axis3, actuated=False, springs=j.springs, spring_frame=None,
+                axis2=j.axis3, actuated=False, springs=j.springs, spring_frames=_frames(j.spring_frame),
                 initial=init[1:], path=jp, springs_path=jp + ("springs",),
                 axis_keys=("axis2", "axis3"), cone=j.cone))
             continue
         items.append(FlatJoint(
             name=j.name, type=j.type, origin=j.origin, axis=getattr(j, "axis", None),
             axis2=getattr(j, "axis2", None), actuated=getattr(j, "actuated", False),
-            springs=j.springs, spring_frame=j.spring_frame,
+            springs=j.springs, spring_frames=_frames(j.spring_frame),
             initial=_initial(getattr(j, "initial", None)), path=jp,
             springs_path=jp + ("springs",), telescopic=getattr(j, "telescopic", None),
             limits=_limits(getattr(j, "limits", None)), cone=getattr(j, "cone", None)))

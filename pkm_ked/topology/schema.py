@@ -8,6 +8,7 @@ exist, mobility, springs on free directions) are in :mod:`pkm_ked.topology.check
 
 from __future__ import annotations
 
+import typing
 import warnings
 
 from typing import Annotated, Any, Literal, Union
@@ -346,12 +347,50 @@ class LinkSpec(Base):
 
 # ----------------------------------------------------------------------------- joints
 
+#: the frames a joint's springs can act in (pkm_ked.model.SPRING_FRAMES)
+FrameName = Literal["parent", "child", "intermediate", "limb"]
+
+
+class SpringFrameSpec(Base):
+    """The frames of a joint's translational (tx, ty, tz) and rotational (rx, ry, rz) springs;
+    a key left out takes the default (child; a U joint's intermediate frame)."""
+
+    translations: FrameName | None = None
+    rotations: FrameName | None = None
+
+
+def _spring_frame_before(value):
+    """``spring_frame: limb`` (one frame for all six directions) as the mapping form."""
+    if isinstance(value, str):
+        if value not in typing.get_args(FrameName):
+            raise PydanticCustomError("spring_frame", "{message}", {
+                "message": "not an allowed value", "expected": "'parent', 'child', "
+                "'intermediate' or 'limb'", "got": repr(value), "hint": ""})
+        return {"translations": value, "rotations": value}
+    if value is not None and not isinstance(value, dict):
+        raise PydanticCustomError("spring_frame", "{message}", {
+            "message": "a spring frame is a frame name or a mapping", "expected": "parent, "
+            "child, intermediate, limb, or {translations: <frame>, rotations: <frame>}",
+            "got": repr(value), "hint": ""})
+    return value
+
+
+SpringFrame = Annotated[SpringFrameSpec, BeforeValidator(_spring_frame_before), WithJsonSchema(
+    {"description": "the frame of the joint's springs: one frame name, or one for the "
+     "translations and one for the rotations",
+     "anyOf": [{"enum": ["parent", "child", "intermediate", "limb"]},
+               {"type": "object", "additionalProperties": False, "properties": {
+                   "translations": {"enum": ["parent", "child", "intermediate", "limb"]},
+                   "rotations": {"enum": ["parent", "child", "intermediate", "limb"]}}}]})]
+
+
 class JointBase(Base):
     name: str
     origin: OriginSpec = OriginSpec()
     springs: Springs = Springs()
-    #: child (default) or parent; a U joint's springs always act in its intermediate frame
-    spring_frame: Literal["child", "parent"] | None = None
+    #: the springs' frames (docs/robot_file.md, "Spring frames"); None: child, a U joint's
+    #: intermediate frame
+    spring_frame: SpringFrame | None = None
 
 
 class TelescopicSpec(Base):
@@ -425,8 +464,10 @@ class JointCompositeS(Base):
     link: LinkSpec
     springs: Springs = Springs()
     springs_R: Springs = Springs()
-    #: the frame of springs_R (the revolute part); the Hooke part's act in its intermediate frame
-    spring_frame: Literal["child", "parent"] | None = None
+    #: the frames of ``springs`` (the Hooke part's; default its intermediate frame) and of
+    #: ``springs_R`` (the revolute part's; default its child frame)
+    spring_frame: SpringFrame | None = None
+    spring_frame_R: SpringFrame | None = None
     #: (R angle, U q1, U q2), rad
     initial: Vec3Angle | None = None
     clearance: CompositeSClearance | None = None

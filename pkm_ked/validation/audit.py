@@ -531,7 +531,7 @@ def _free_axes_of_base_joint(robot, pose, limb, R_limb):
         # the joint before the last link
         j = lm.joints[-2]
         js = pose.joint(j.key)
-        R_sp = np.asarray(js.R_base_spring, dtype=float)
+        R_sp = np.asarray(js.R_base_spring_rot, dtype=float)  # the rotations' frame
         for k, status in enumerate(j.springs.status[3:]):
             if status == "free":
                 axis = R_sp[:, k]

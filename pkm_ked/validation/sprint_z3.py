@@ -187,9 +187,10 @@ def _limb_frame_springs(robot, pose) -> bool:
     sweep's joint-frame reactions are limb-frame components)."""
     for limb in pose.limbs:
         for j in ("R", "S"):
-            Rs = np.asarray(pose.joint(f"{limb.name}.{j}").R_base_spring)
-            if np.abs(Rs - limb.R_base_limb).max() > 1e-9:
-                return False
+            js = pose.joint(f"{limb.name}.{j}")
+            for Rs in (js.R_base_spring, js.R_base_spring_rot):
+                if np.abs(np.asarray(Rs) - limb.R_base_limb).max() > 1e-9:
+                    return False
     return True
 
 

@@ -30,6 +30,7 @@ import numpy as np
 
 from ...errors import KinematicsError
 from ...kinematics.chain import LimbSpec, RobotSpec, compile_robot
+from ...kinematics.spring_frames import limb_frame_index, spring_rotations
 from ...kinematics.state import PARALLEL_SIN
 from ...kinematics.telescopic import stroke_violation, telescopic_joints
 from ...model.robot import ElasticLink
@@ -137,7 +138,8 @@ class BatchLimb:
     """One limb at N poses (base frame). ``nj`` joints (the closing one last), ``nl`` links.
 
     ``p_parent``, ``p_child`` (N, nj, 3): the joint frame's origin and the joint centre;
-    ``R_parent``, ``R_child``, ``R_mid``, ``R_spring`` (N, nj, 3, 3); ``q`` (N, n_vars);
+    ``R_parent``, ``R_child``, ``R_mid``, ``R_spring`` (N, nj, 3, 3); ``R_spring_rot`` (N, nj,
+    3, 3) the rotational springs' frames (``R_spring``: the translational ones'); ``q`` (N, n_vars);
     ``link_start``, ``link_end`` (N, nl, 3), ``R_link`` (N, nl, 3, 3); ``R_limb`` (N, 3, 3)."""
 
     name: str
@@ -152,6 +154,7 @@ class BatchLimb:
     link_end: np.ndarray
     R_link: np.ndarray
     R_limb: np.ndarray
+    R_spring_rot: np.ndarray
 
 
 @dataclass
@@ -589,12 +592,9 @@ def _limb_state(ls: LimbSpec, fr, q: np.ndarray, p: np.ndarray, R: np.ndarray) -
     js = ls.closing
     pc[last], Rc[last] = p_A, R_A
     Rm[last] = _closing_mid(js, Rp[last], R_A)
-    R_spring = []
-    for k, jsk in enumerate(ls.joints):
-        if jsk.type == "U":
-            R_spring.append(Rm[k])
-        else:
-            R_spring.append(Rp[k] if jsk.joint.spring_frame == "parent" else Rc[k])
+    k_l = limb_frame_index(ls.limb)
+    R_spring, R_spring_rot = zip(*(spring_rotations(jsk.joint, Rp[k], Rc[k], Rm[k], Rc[k_l])
+                                   for k, jsk in enumerate(ls.joints)))
     starts, ends, Rl = [], [], []
     for k, link in enumerate(ls.limb.links):
         start = pc[k]
@@ -605,16 +605,12 @@ def _limb_state(ls: LimbSpec, fr, q: np.ndarray, p: np.ndarray, R: np.ndarray) -
             Rl.append(_element_frame_b(start, end, Rc[k], link.y_axis))
         else:
             Rl.append(Rc[k])
-    names = [j.joint.name for j in ls.joints]
-    fj = ls.limb.frame_joint
-    if fj is not None and fj in names:
-        k_l = names.index(fj)
-    else:
-        k_l = next((k for k, j in enumerate(ls.joints) if j.type == "R"), 0)
     st = lambda a: np.ascontiguousarray(np.stack(a, axis=1))  # noqa: E731
     N = p.shape[0]
+    Rs = st(R_spring)
+    Rs_rot = Rs if all(a is b for a, b in zip(R_spring, R_spring_rot)) else st(R_spring_rot)
     return BatchLimb(name=ls.name, p_parent=st(pp), p_child=st(pc), R_parent=st(Rp), R_child=st(Rc),
-                     R_mid=st(Rm), R_spring=st(R_spring), q=q.copy(),
+                     R_mid=st(Rm), R_spring=Rs, R_spring_rot=Rs_rot, q=q.copy(),
                      link_start=st(starts) if starts else np.zeros((N, 0, 3)),
                      link_end=st(ends) if ends else np.zeros((N, 0, 3)),
                      R_link=st(Rl) if Rl else np.zeros((N, 0, 3, 3)), R_limb=np.array(Rc[k_l]))

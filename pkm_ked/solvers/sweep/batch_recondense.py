@@ -43,6 +43,7 @@ from ...assembly import assemble_limb
 from ...assembly.bodies import ROTARY_INERTIA
 from ...assembly.dofs import NODE_TOL_M, Body
 from ...model.inertia import overlap_inertia
+from ...kinematics.spring_frames import spring_block
 
 __all__ = ["LimbStructure", "limb_structure", "recondense_batch", "FIELDS"]
 
@@ -253,7 +254,7 @@ def _assemble_batch(robot, st: LimbStructure, bp, rows: np.ndarray):
                 _add_rigid(M, Fg, ix, np.full(n, b["mass"]), com, I_c, node)
     p_ref = bp.p_ref[rows]
     p_j = bl.p_child[rows]
-    R_s = bl.R_spring[rows]
+    R_s, R_s_rot = bl.R_spring[rows], bl.R_spring_rot[rows]
     Gs = []
 
     def side_map(sd: _Side, p):
@@ -280,7 +281,7 @@ def _assemble_batch(robot, st: LimbStructure, bp, rows: np.ndarray):
             A = np.concatenate([A_c, -A_p], axis=-1)
         else:
             A = A_c
-        G = np.swapaxes(_block_rot(R_s[:, j]), -1, -2) @ A          # (n, 6, nc)
+        G = np.swapaxes(spring_block(R_s[:, j], R_s_rot[:, j]), -1, -2) @ A  # (n, 6, nc)
         Gs.append(G)
         cols = js.cols
         if np.any(js.k):
@@ -296,7 +297,7 @@ def _assemble_batch(robot, st: LimbStructure, bp, rows: np.ndarray):
         for ji, node in ((bi, 0), (bi + 1, -1)):
             js = st.joints[ji]
             if js.free_rot.any():
-                Af = R_s[:, ji][:, :, js.free_rot]                      # (n, 3, n_free)
+                Af = R_s_rot[:, ji][:, :, js.free_rot]                  # (n, 3, n_free)
                 spans = np.sum(np.einsum("nij,ni->nj", Af, ax) ** 2, axis=-1) >= 1.0 - 1e-9
             else:
                 spans = np.zeros(n, bool)
@@ -445,7 +446,7 @@ def recondense_batch(robot, limb_index: int, bp, rows: np.ndarray, *, modes: boo
     U_w = np.concatenate([np.broadcast_to(np.eye(6), (n, 6, 6)), X_w], axis=1)
     U_g = np.concatenate([np.zeros((n, 6, 3)), X_g], axis=1)
     T6t = np.swapaxes(_block_rot(R_L), -1, -2)
-    R_s = bl.R_spring[rows]
+    R_s, R_s_rot = bl.R_spring[rows], bl.R_spring_rot[rows]
     H, E = [], []
     for j, js in enumerate(st.joints):
         Gq = Gs[j] @ Q[:, js.cols, :]
@@ -454,7 +455,7 @@ def recondense_batch(robot, limb_index: int, bp, rows: np.ndarray, *, modes: boo
         if js.rigid.size:
             sw[:, js.rigid] += L_w[:, js.rows[js.rigid]]
             sg[:, js.rigid] += L_g[:, js.rows[js.rigid]]
-        A = T6t @ _block_rot(R_s[:, j])
+        A = T6t @ spring_block(R_s[:, j], R_s_rot[:, j])
         H.append(-A @ sw)
         E.append(-A @ sg)
     H = np.stack(H, axis=1)

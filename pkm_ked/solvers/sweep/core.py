@@ -192,7 +192,7 @@ def _limb_state(robot, bp: BatchPoses, k: int, i: int) -> LimbState:
     bl = bp.limbs[k]
     joints = tuple(JointState(key=j.key, type=j.type, p_base=bl.p_child[i, n], R_base_parent=bl.R_parent[i, n],
                               R_base_child=bl.R_child[i, n], R_base_spring=bl.R_spring[i, n],
-                              q=np.zeros(0)) for n, j in enumerate(limb.joints))
+                              R_base_spring_rot=bl.R_spring_rot[i, n], q=np.zeros(0)) for n, j in enumerate(limb.joints))
     links = tuple(LinkState(key=l.key, p_base_start=bl.link_start[i, n], p_base_end=bl.link_end[i, n],
                             R_base_link=bl.R_link[i, n]) for n, l in enumerate(limb.links))
     return LimbState(name=limb.name, joints=joints, links=links, R_base_limb=bl.R_limb[i])
@@ -474,9 +474,9 @@ def solve_chunk(plan: SweepPlan, ind: np.ndarray) -> dict:
                 Rr = R_L[rows]
                 base = np.concatenate([np.einsum("nij,nkj->nki", Rr, loc[..., :3]),
                                        np.einsum("nij,nkj->nki", Rr, loc[..., 3:])], axis=-1)
-                Rs = bl.R_spring[rows]  # (Nr, n_l, 3, 3)
+                Rs, Rs_rot = bl.R_spring[rows], bl.R_spring_rot[rows]  # (Nr, n_l, 3, 3)
                 joint = np.concatenate([np.einsum("nkji,nkj->nki", Rs, base[..., :3]),
-                                        np.einsum("nkji,nkj->nki", Rs, base[..., 3:])], axis=-1)
+                                        np.einsum("nkji,nkj->nki", Rs_rot, base[..., 3:])], axis=-1)
                 rb[rows, j0:j0 + n_l] = base
                 rj[rows, j0:j0 + n_l] = joint
             j0 += n_l

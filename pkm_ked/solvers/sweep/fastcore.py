@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...kinematics.chain import compile_robot
+from ...kinematics.spring_frames import limb_frame_index, spring_rotations
 from ...tolerances import tolerances as _tol
 from . import fastkin
 from . import lanes as L
@@ -35,7 +36,8 @@ def applicable(plan) -> bool:
 
 
 def limb_lanes(spec, lane):
-    """Per limb: (R_L lanes, B lanes (closing joint centre), R_spring per joint), mirroring
+    """Per limb: (R_L lanes, B lanes (closing joint centre), (R_spring, R_spring_rot) per
+    joint: the translational and rotational springs' frames), mirroring
     :func:`.batch_kinematics._limb_state` (closing joints S and R)."""
     frames_l, p, R = lane
     out = []
@@ -45,18 +47,9 @@ def limb_lanes(spec, lane):
         R_A = mm(R, L.cmat(ls.R_po))
         p_A = [add(p[i], v) for i, v in enumerate(mv(R, L.cvec(ls.p_po)))]
         pc[last], Rc[last], Rm[last] = p_A, R_A, R_A
-        R_spring = []
-        for k, jsk in enumerate(ls.joints):
-            if jsk.type == "U":
-                R_spring.append(Rm[k])
-            else:
-                R_spring.append(Rp[k] if jsk.joint.spring_frame == "parent" else Rc[k])
-        names = [j.joint.name for j in ls.joints]
-        fj = ls.limb.frame_joint
-        if fj is not None and fj in names:
-            k_l = names.index(fj)
-        else:
-            k_l = next((k for k, j in enumerate(ls.joints) if j.type == "R"), 0)
+        k_l = limb_frame_index(ls.limb)
+        R_spring = [spring_rotations(jsk.joint, Rp[k], Rc[k], Rm[k], Rc[k_l])
+                    for k, jsk in enumerate(ls.joints)]
         out.append((Rc[k_l], p_A, R_spring))
     return out
 
@@ -203,8 +196,8 @@ def solve_chunk_lanes(plan, ind: np.ndarray) -> dict:
                 for k in range(c.H.shape[0]):
                     loc = [add(dot(L.cvec(c.H[k, i]), w), dot(L.cvec(c.E[k, i]), g_l)) for i in range(6)]
                     base = mv(R_L, loc[:3]) + mv(R_L, loc[3:])
-                    Rs = R_sp[k]
-                    joint = L.mtv(Rs, base[:3]) + L.mtv(Rs, base[3:])
+                    Rs, Rs_rot = R_sp[k]
+                    joint = L.mtv(Rs, base[:3]) + L.mtv(Rs_rot, base[3:])
                     for i in range(6):
                         rb[:, j0 + k, i] = base[i]
                         rj[:, j0 + k, i] = joint[i]
