@@ -41,7 +41,7 @@ def springs(type_: str, actuated: bool) -> SpringSet:
 
 
 def joint(limb: str, name: str, type_: str, *, xyz=(0, 0, 0), rpy=(0, 0, 0), axis=None, axis2=None,
-          actuated=False, initial=(), spring_frame="child") -> Joint:
+          actuated=False, initial=(), spring_frame=None) -> Joint:
     return Joint(name=name, key=f"{limb}.{name}", type=type_, origin=Origin(xyz=xyz, rpy=rpy),
                  axis=None if axis is None else np.array(axis, float),
                  axis2=None if axis2 is None else np.array(axis2, float), actuated=actuated,

@@ -341,3 +341,22 @@ def test_passive_prismatic_axis_in_the_limb_frame():
     bad = text.replace(old, "          spring_frame: limb\n" + old.replace("{tx:", "{tz: 1 N/um, tx:"))
     (i,) = _issues(bad)
     assert i.path.endswith("joint.springs.tz") and "tz is free" in i.message
+
+
+def test_a_model_joint_refuses_impossible_frames():
+    """Built in Python (no file): a U joint's rotations outside its intermediate frame, the
+    intermediate frame on another type, an unknown name."""
+    from pkm_ked.model import Joint, Origin, SpringSet
+
+    rigid = SpringSet(status=("rigid",) * 6, stiffness=[np.inf] * 6)
+    kw = dict(name="J", key="a.J", origin=Origin(), actuated=False, springs=rigid)
+    u = dict(type="U", axis=np.array([1.0, 0, 0]), axis2=np.array([0, 1.0, 0]))
+    assert Joint(**kw, **u).spring_frames == ("intermediate", "intermediate")
+    assert Joint(**kw, **u, spring_frame="limb", spring_frame_rotations="intermediate").spring_frames == ("limb", "intermediate")
+    for frames in ({"spring_frame": "child"}, {"spring_frame": "intermediate", "spring_frame_rotations": "parent"}):
+        with pytest.raises(ModelError, match="not possible for a U joint"):
+            Joint(**kw, **u, **frames)
+    with pytest.raises(ModelError, match="not possible for an R joint"):
+        Joint(**kw, type="R", axis=np.array([1.0, 0, 0]), axis2=None, spring_frame="intermediate")
+    with pytest.raises(ModelError):
+        Joint(**kw, type="S", axis=None, axis2=None, spring_frame="leg")

@@ -227,7 +227,7 @@ def fixture_pose(robot: Robot, **coords) -> Pose:
         frames = _limb_frames(limb, ql)
         jstates = []
         for j, q, (Tp, Tc) in zip(limb.joints, ql, frames):
-            R_spring = Tc[:3, :3] if j.spring_frame == "child" else Tp[:3, :3]
+            R_spring = Tc[:3, :3] if j.spring_frames[0] == "child" else Tp[:3, :3]
             if j.type == "U":
                 R_spring = Tp[:3, :3] @ Rotation.from_rotvec(j.axis * q[0]).as_matrix()
             jstates.append(JointState(key=j.key, type=j.type, p_base=Tc[:3, 3].copy(), R_base_parent=Tp[:3, :3].copy(),

@@ -194,6 +194,21 @@ class Joint:
     #: side; U: the largest tilt arccos(cos q1 cos q2) of its third axis (rad); None for none
     cone: float | None = None
 
+    def __post_init__(self):
+        # what needs no limb (the loader checks the rest, topology/spring_frames.py)
+        t, r = self.spring_frames
+        bad = [f for f in (t, r) if f not in SPRING_FRAMES or (f == "intermediate" and self.type != "U")]
+        if self.type == "U" and r != "intermediate":
+            bad.append(r)
+        if bad:
+            from .errors import ModelError
+
+            raise ModelError(f"joint {self.key!r}: spring frames (translations {t!r}, rotations {r!r}) "
+                             f"are not possible for a{'n' if self.type in ('R', 'S') else ''} {self.type} joint", path=self.key,
+                             expected="one of " + ", ".join(SPRING_FRAMES) + "; a U joint's rotations "
+                             "in its intermediate frame, which belongs to U joints",
+                             got=f"{(t, r)}", hint="see docs/robot_file.md, Spring frames")
+
     @property
     def spring_frames(self) -> tuple[str, str]:
         """(translations' frame, rotations' frame), defaults resolved (see ``spring_frame``)."""
