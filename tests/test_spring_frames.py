@@ -346,7 +346,7 @@ def test_passive_prismatic_axis_in_the_limb_frame():
 def test_a_model_joint_refuses_impossible_frames():
     """Built in Python (no file): a U joint's rotations outside its intermediate frame, the
     intermediate frame on another type, an unknown name."""
-    from pkm_ked.model import Joint, Origin, SpringSet
+    from pkm_ked.model.robot import Joint, Origin, SpringSet
 
     rigid = SpringSet(status=("rigid",) * 6, stiffness=[np.inf] * 6)
     kw = dict(name="J", key="a.J", origin=Origin(), actuated=False, springs=rigid)

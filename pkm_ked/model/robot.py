@@ -201,7 +201,7 @@ class Joint:
         if self.type == "U" and r != "intermediate":
             bad.append(r)
         if bad:
-            from .errors import ModelError
+            from ..errors import ModelError
 
             raise ModelError(f"joint {self.key!r}: spring frames (translations {t!r}, rotations {r!r}) "
                              f"are not possible for a{'n' if self.type in ('R', 'S') else ''} {self.type} joint", path=self.key,
