@@ -158,7 +158,7 @@ def _validate(tmp_path, name, *args):
 
 
 def test_validate_command_writes_the_dynamic_report(tmp_path):
-    r, out, js = _validate(tmp_path, "a", "--t-end", "2s")
+    r, out, js = _validate(tmp_path, "a", "--t-end", "2s", "--clearance-t-end", "0")
     assert r.exit_code == 0, r.output
     text = (out / "REPORT.md").read_text()
     assert "## 5. Dynamics along Eq. (38)" in text and "**t_end = 2 s**" in text
@@ -172,19 +172,21 @@ def test_validate_command_writes_the_dynamic_report(tmp_path):
     assert len(claims) == 9 and all(c["claim"] in text for c in claims)
     assert "claim:" in r.output
     # a rerun writes the same bytes (report and figures)
-    r2, out2, _ = _validate(tmp_path, "b", "--t-end", "2s")
+    r2, out2, _ = _validate(tmp_path, "b", "--t-end", "2s", "--clearance-t-end", "0")
     assert r2.exit_code == 0, r2.output
     for f in ("REPORT.md", "fig10_wrench.png", "fig11_errors.png"):
         assert (out / f).read_bytes() == (out2 / f).read_bytes(), f
 
 
 def test_validate_command_t_end_option(tmp_path):
-    r, out, _ = _validate(tmp_path, "none", "--t-end", "0", "--no-figures")
+    r, out, _ = _validate(tmp_path, "none", "--t-end", "0", "--clearance-t-end", "0", "--no-figures")
     assert r.exit_code == 0, r.output
     text = (out / "REPORT.md").read_text()
-    assert "## 5. Dynamics" in text and "Not run" in text and "fig11." not in text
-    bad, _, _ = _validate(tmp_path, "bad", "--t-end", "-1s", "--no-figures")
-    assert bad.exit_code == 2 and "--t-end" in bad.output
+    assert "## 5. Dynamics\n\nNot run (`--t-end 0`)" in text and "fig11." not in text
+    assert "## 6. Joint clearance: Figs. 12–13\n\nNot run (`--clearance-t-end 0`)" in text
+    for opt in ("--t-end", "--clearance-t-end"):
+        bad, _, _ = _validate(tmp_path, "bad", opt, "-1s", "--no-figures")
+        assert bad.exit_code == 2 and opt in bad.output
 
 
 @pytest.mark.slow
@@ -203,3 +205,93 @@ def test_full_run_z_moment_decision():
     # quasi-static within the dynamic amplification of the first mode (1 %) plus the fit
     assert zm["rz_simulated_rad"] == pytest.approx(zm["rz_quasi_static_rad"], rel=0.02)
     assert res["fig11"]["z angle"]["verdict"] == "not reproduced"
+
+
+# ------------------------------------------------------------------ clearance (Figs. 12-13)
+
+
+def _pair(offset=0.0, osc=1e-7, force_ptp=10.0):
+    """Synthetic elasticity-only and with-clearance Datasets over 0.2 s: the elastic error
+    (-20, 1, 7) um with a 6 Hz ripple, the clearance run that plus ``offset`` (m, along x) and
+    an oscillation of ``osc`` (m) at 40 Hz; two bearings whose normal forces vary by
+    ``force_ptp`` N; the wrench larger along x than y."""
+    t = np.arange(0.0, 0.2005, 1e-3)
+    el = np.stack([-20e-6 + 1e-7 * np.sin(TWO_PI * 6 * t), 1e-6 + 0 * t, 7e-6 + 0 * t], axis=1)
+    o = osc * np.sin(TWO_PI * 40 * t)
+    cl = el + np.stack([offset + o, 0.5 * o, 0.5 * o], axis=1)
+    F = np.stack([2.0 + 0 * t, 1.0 + 0 * t, 1350.0 + 0 * t], axis=1)
+    M = np.stack([30.0 + 0 * t, 20.0 + 0 * t, 0 * t], axis=1)
+    v = lambda x: (("time", "axis"), x)  # noqa: E731
+    ds_el = xr.Dataset({"platform_translation": v(el), "platform_rotation": v(0 * el),
+                        "wrench_force": v(F), "wrench_moment": v(M)}, coords={"time": t})
+    fn = np.stack([100.0 + 0.5 * force_ptp * np.sin(TWO_PI * 40 * t), 50.0 + 0 * t], axis=1)
+    b = lambda x: (("bearing",), np.asarray(x))  # noqa: E731
+    attrs = dict(dt_s=1e-3, method="clearance implicit", steps=400, rejected=3, rejected_error=2,
+                 rejected_onset=1, impacts=5, step_min_s=1e-6, step_mean_s=5e-4, step_max_s=1e-3,
+                 interior_modes=23, cutoff_hz=1000.0, rtol=1e-5, atol_m=1e-9, initial="static")
+    ds_cl = xr.Dataset({"platform_translation": v(cl), "platform_rotation": v(0 * cl),
+                        "bearing_force_radial": (("time", "bearing"), fn),
+                        "bearing_force_axial": (("time", "bearing"), 0 * fn),
+                        "radial_clearance": b([5e-5, 3e-5]), "axial_clearance": b([4e-5, 2e-5]),
+                        "impacts_radial": b([3, 2]), "impacts_axial": b([0, 0]),
+                        "contact_fraction_radial": b([0.9, 1.0]), "contact_fraction_axial": b([0.0, 0.0])},
+                       coords={"time": t, "bearing": ["a.U.axis", "a.U.axis2"]}, attrs=attrs)
+    return ds_el, ds_cl
+
+
+def test_clearance_claims_hold_on_a_record_that_behaves_as_the_paper_says():
+    from pkm_ked.validation.polishing_clearance import evaluate_clearance
+
+    res = evaluate_clearance(*_pair())
+    assert all(c["holds"] for c in res["claims"]), [c for c in res["claims"] if not c["holds"]]
+    d = res["axes"]["x"]["difference"]
+    # 2 x 1e-7, less what 1 ms samples of a 40 Hz sine miss at its peaks: at most 1 - cos(pi 0.04)
+    assert 2e-7 * math.cos(math.pi * 0.04) <= d["ptp"] <= 2e-7 and d["t0"] == 0.0
+
+
+def test_clearance_claims_fail_on_a_record_dominated_by_the_plays():
+    """An offset of 0.5 mm and an oscillation of 30 um against a 20 um elastic error, bearing
+    forces swinging by 3000 N: the first two claims and the impact-force claim fail; x stays
+    the largest error."""
+    from pkm_ked.validation.polishing_clearance import evaluate_clearance
+
+    res = evaluate_clearance(*_pair(offset=-5e-4, osc=1.5e-5, force_ptp=3000.0))
+    held = [c["holds"] for c in res["claims"]]
+    assert held == [False, False, True, True, False]
+
+
+def test_lever_decomposition_to_closed_form():
+    """A rotation difference dtheta carried rigidly to A: dtheta x r with r = A - (centre U) =
+    (0.3, 0, 1.1) m (Eq. (38) at t = 0, the centre limb's base joint at the origin) explains all
+    of the translation difference."""
+    import pkm_ked as pk
+    from pkm_ked.validation.polishing import ROBOT_FILE
+    from pkm_ked.validation.polishing_clearance import lever_decomposition
+
+    ds_el, ds_cl = _pair()
+    dth = np.array([3e-5, -6e-4, 1e-5])
+    r = np.array([0.3, 0.0, 1.1])
+    ds_cl["platform_rotation"] = ds_el.platform_rotation + dth
+    ds_cl["platform_translation"] = ds_el.platform_translation + np.cross(dth, r)
+    lev = lever_decomposition(pk.load_robot(str(ROBOT_FILE)), ds_el, ds_cl)
+    assert np.allclose(lev["lever_m"], r, atol=1e-12)
+    assert np.allclose(lev["d_rot_t0_m"], np.cross(dth, r), rtol=1e-12, atol=0)
+    assert np.all(lev["residual_max_m"] < 1e-15)
+
+
+def test_validate_command_writes_the_clearance_report(tmp_path):
+    """The command runs both short runs (2 ms) and writes section 6 with its figure and claims;
+    a rerun writes the same bytes."""
+    r, out, js = _validate(tmp_path, "c", "--t-end", "0", "--clearance-t-end", "2ms")
+    assert r.exit_code == 0, r.output
+    text = (out / "REPORT.md").read_text()
+    assert "## 6. Joint clearance: Figs. 12–13 (the first 0.002 s)" in text
+    assert "### Where the difference comes from" in text
+    assert (out / "fig12_13_clearance.png").stat().st_size > 1000
+    sec = json.loads(js.read_text())["polishing-5dof"]["sections"]["clearance"]
+    assert len(sec["claims"]) == 5 and all(c["claim"] in text for c in sec["claims"])
+    assert sec["n_bearings"] == 17 and len(sec["bearings"]) == 17
+    r2, out2, _ = _validate(tmp_path, "d", "--t-end", "0", "--clearance-t-end", "2ms")
+    assert r2.exit_code == 0, r2.output
+    for f in ("REPORT.md", "fig12_13_clearance.png"):
+        assert (out / f).read_bytes() == (out2 / f).read_bytes(), f

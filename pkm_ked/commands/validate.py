@@ -30,6 +30,18 @@ def _table(read, path):
                          got=str(path)) from None
 
 
+def _length(text: str, option: str) -> float:
+    """A run length: 0 or a positive time (s)."""
+    from ..errors import ModelError
+    from .simulate import _seconds
+
+    s = _seconds(text, option)
+    if not (0.0 <= s < float("inf")):
+        raise ModelError(f"{option} must be 0 or a positive time, got {text!r}", path=option,
+                         expected="0 or a positive time such as 400s", got=repr(text))
+    return s
+
+
 def register(app: typer.Typer) -> None:
     @app.command()
     @friendly
@@ -39,16 +51,14 @@ def register(app: typer.Typer) -> None:
         out_dir: Optional[Path] = typer.Option(None, "--out", help="report directory (default validation/<case>/)"),
         figures: bool = typer.Option(True, "--figures/--no-figures", help="draw the PNG figures"),
         t_end: str = typer.Option("400s", "--t-end", help="polishing-5dof: length of the dynamic run along Eq. (38), e.g. 400s (the paper's; 0 leaves the dynamics out)"),
+        clearance_t_end: str = typer.Option("0.2s", "--clearance-t-end", help="polishing-5dof: length of the runs without and with joint clearance (Figs. 12-13; the paper's 0.2s; 0 leaves them out)"),
     ):
         """Regenerate the validation reports (REPORT.md, figures) against the papers."""
         from ..errors import ModelError
         from ..validation.report import run_cases
-        from .simulate import _seconds
 
-        t_end_s = _seconds(t_end, "--t-end")
-        if not (t_end_s >= 0.0 and t_end_s < float("inf")):
-            raise ModelError(f"--t-end must be 0 or a positive time, got {t_end!r}", path="--t-end",
-                             expected="0 or a positive time such as 400s", got=repr(t_end))
+        t_end_s, clearance_s = (_length(v, o) for v, o in ((t_end, "--t-end"),
+                                                           (clearance_t_end, "--clearance-t-end")))
 
         if case not in CASES:
             raise ModelError(f"unknown validation case {case!r}", path="case",
@@ -60,7 +70,7 @@ def register(app: typer.Typer) -> None:
             check_output_dir(out_dir, option="--out", create=True)
         cases = ("sprint-z3", "polishing-5dof") if case == "all" else (case,)
         summary = run_cases(cases, json_path=json_out, out_dir=out_dir, figures=figures, t_end=t_end_s,
-                            progress=lambda msg: typer.echo(msg, err=True))
+                            clearance_t_end=clearance_s, progress=lambda msg: typer.echo(msg, err=True))
         for line in summary:
             typer.echo(line)
 

@@ -126,10 +126,13 @@ def _static_at(robot, q: dict, table2: dict):
 
 
 def run_polishing(*, out_dir: Path | None = None, figures: bool = True, robot_file: Path | None = None,
-                  progress=None, t_end: float | None = None, dt: float = 1e-3) -> PolishingResult:
+                  progress=None, t_end: float | None = None, dt: float = 1e-3,
+                  clearance_t_end: float | None = None) -> PolishingResult:
     """The quasi-static validation at t = 0 and, when ``t_end`` (s) is given, the dynamic one
     along Eq. (38) over [0, t_end] at step ``dt`` (:mod:`.polishing_dynamics`: Figs. 10-11,
-    their verdicts as ``fig11.*`` entries, the claims in ``sections["dynamics"]``)."""
+    their verdicts as ``fig11.*`` entries, the claims in ``sections["dynamics"]``); when
+    ``clearance_t_end`` (s) is given, the first ``clearance_t_end`` s without and with joint
+    clearance (:mod:`.polishing_clearance`: Figs. 12-13, ``sections["clearance"]``)."""
     from ..solvers.static import solve_static
     from ..topology import load_robot
 
@@ -222,6 +225,15 @@ def run_polishing(*, out_dir: Path | None = None, figures: bool = True, robot_fi
     if t_end is not None:
         entries += _dynamics(sections, figs, out_dir=out_dir, figures=figures, robot_file=robot_file,
                              t_end=t_end, dt=dt, say=say)
+    if clearance_t_end is not None:
+        from .polishing_clearance import run_clearance
+        from .polishing_clearance_report import plot_clearance
+
+        say(f"polishing-5dof: Eq. (38) with joint clearance, {clearance_t_end:g} s at dt = {dt:g} s")
+        res_c, ds_el, ds_cl = run_clearance(clearance_t_end, dt, robot_file=robot_file)
+        sections["clearance"] = res_c
+        if figures:
+            figs.append(plot_clearance(ds_el, ds_cl, out_dir))
     say("polishing-5dof: done")
     return PolishingResult(entries=entries, sections=sections, figures=figs,
                            timings={"total": time.time() - t0})
@@ -334,13 +346,15 @@ def format_report(result: PolishingResult) -> str:
         "Tables as CSV beside this file "
         "(`table1.csv` D-H, `table2.csv` structure parameters, `motion_errors.csv` the published error bands). "
         "Model: **`robots/polishing_5dof.yaml`** (every value the paper does not give is an assumption listed "
-        "in its `source:` block, repeated in §6). Solver: `pkm_ked.solvers.static.solve_static`, stiffness "
+        "in its `source:` block, repeated in §7). Solver: `pkm_ked.solvers.static.solve_static`, stiffness "
         "`pkm_ked.solvers.condense.cartesian_stiffness`.",
         "",
         "Scope: the **quasi-static** state at the start (t = 0) of the Eq. (38) trajectory under the weights and "
         "the polishing force (§2–4), and "
         + (f"the **dynamics** along Eq. (38) over {dyn['t_end_s']:g} s: Figs. 10–11 (§5). " if dyn else
            "not the dynamics (run with `--t-end 0`). ")
+        + (f"and the first {s['clearance']['t_end_s']:g} s without and with joint clearance: Figs. 12–13 (§6). "
+           if s.get("clearance") else "")
         + "Eq. (38) prints y = 300 cos(0.01πt); read here as **y = 300 sin(0.01πt)** (with "
         "cos the reference point would move on a straight line, the text says a circle), so at t = 0: "
         f"A = ({fmt(s['pose']['trajectory_t0']['x'])}, {fmt(s['pose']['trajectory_t0']['y'])}, "
@@ -412,7 +426,9 @@ def format_report(result: PolishingResult) -> str:
         "![static deflection and reactions](static_t0.png)",
         "",
         *(_dynamic_section(dyn) if dyn else ["## 5. Dynamics", "", "Not run (`--t-end 0`).", ""]),
-        "## 6. Assumptions",
+        *(_clearance_section(s["clearance"]) if s.get("clearance") else
+          ["## 6. Joint clearance: Figs. 12–13", "", "Not run (`--clearance-t-end 0`).", ""]),
+        "## 7. Assumptions",
         "",
         *[f"- `{a['path']}`: {a['value']} — {' '.join(str(a['reason']).split())}" for a in s["assumptions"]],
         "",
@@ -424,4 +440,11 @@ def _dynamic_section(dyn: dict) -> list:
     from .polishing_dynamics_report import format_markdown
 
     text = format_markdown(dyn).replace("## Dynamics along", "## 5. Dynamics along", 1)
+    return text.splitlines() + [""]
+
+
+def _clearance_section(res: dict) -> list:
+    from .polishing_clearance_report import format_clearance_markdown
+
+    text = format_clearance_markdown(res).replace("## Joint clearance", "## 6. Joint clearance", 1)
     return text.splitlines() + [""]

@@ -9,7 +9,7 @@ import numpy as np
 
 from .polishing_dynamics import FAST_HZ, FLOOR_HZ, LINES_HZ, PRESENT
 
-__all__ = ["format_markdown", "plot_figures", "FIGURES"]
+__all__ = ["format_markdown", "plot_figures", "claims_table", "FIGURES"]
 
 #: the figures :func:`plot_figures` writes, in the report's directory
 FIGURES = ("fig10_wrench.png", "fig11_errors.png")
@@ -33,6 +33,13 @@ def _holds(h) -> str:
     return {True: "**holds**", False: "**does not hold**", None: "not decidable"}[h]
 
 
+def claims_table(claims) -> list:
+    """Markdown lines of the claims' table: claim, verdict, deciding numbers, criterion."""
+    return ["| claim | verdict | deciding numbers | criterion |", "|---|---|---|---|",
+            *[f"| {_cell(c['claim'])} | {_holds(c['holds'])} | {_cell(c['computed'])} | "
+              f"{_cell(c['criterion'])} |" for c in claims]]
+
+
 def format_markdown(res: dict, *, heading: str = "##") -> str:
     """The dynamic section (Markdown): run, Fig. 10 lines, Fig. 11 verdicts, the claims, and
     the z-axis computation when present."""
@@ -47,7 +54,7 @@ def format_markdown(res: dict, *, heading: str = "##") -> str:
          "serial chain's load by the full Newton–Euler recursion (`pk.serial_wrench`).",
          ""]
     if not res["full_period"]:
-        L += [f"The record is shorter than 400 s: the slow lines (1/200, 1/400 Hz) are not resolved "
+        L += ["The record is shorter than 400 s: the slow lines (1/200, 1/400 Hz) are not resolved "
               "(—) and the ranges cover part of the motion only; the verdicts below are those of a "
               "partial run.", ""]
     L += ["Line amplitudes: the slow lines fitted over the whole record (400 s of whole periods); "
@@ -92,11 +99,7 @@ def format_markdown(res: dict, *, heading: str = "##") -> str:
           "",
           f"{h3} The paper's claims (Section 6), one by one",
           "",
-          "| claim | verdict | deciding numbers | criterion |",
-          "|---|---|---|---|"]
-    for c in res["claims"]:
-        L.append(f"| {_cell(c['claim'])} | {_holds(c['holds'])} | {_cell(c['computed'])} | "
-                 f"{_cell(c['criterion'])} |")
+          *claims_table(res["claims"])]
     zm = res.get("z_moment")
     if zm:
         L += ["", *_z_section(zm, res, h3)]

@@ -349,10 +349,13 @@ def _shown(path: Path) -> Path:
 
 
 def run_cases(cases, *, json_path: Path | None = None, out_dir: Path | None = None, figures: bool = True,
-              progress=None, root: Path | None = None, t_end: float | None = None) -> list[str]:
+              progress=None, root: Path | None = None, t_end: float | None = None,
+              clearance_t_end: float | None = None) -> list[str]:
     """Run the named cases, write their REPORT.md (and figures) and optionally one JSON file.
     Returns summary lines. ``t_end`` (s): the polishing case's dynamic run along Eq. (38)
-    (default :data:`.polishing_dynamics.DEFAULT_T_END`, the paper's 400 s; 0 leaves it out). Everything is written under ``out_dir`` (several cases: one
+    (default :data:`.polishing_dynamics.DEFAULT_T_END`, the paper's 400 s; 0 leaves it out);
+    ``clearance_t_end`` (s): its runs without and with joint clearance (default
+    :data:`.polishing_clearance.DEFAULT_T_END`, the paper's 0.2 s; 0 leaves them out). Everything is written under ``out_dir`` (several cases: one
     subdirectory each), by default ``validation/<case>/`` under ``root`` (default the current
     directory) -- never into the installed package's tree."""
     say = progress or (lambda m: None)
@@ -374,10 +377,13 @@ def run_cases(cases, *, json_path: Path | None = None, out_dir: Path | None = No
 
             d = Path(sub or Path(root or Path.cwd()) / "validation" / CASE_DIR.name)
             d.mkdir(parents=True, exist_ok=True)
+            from .polishing_clearance import DEFAULT_T_END as CLEARANCE_T_END
             from .polishing_dynamics import DEFAULT_T_END
 
             te = DEFAULT_T_END if t_end is None else float(t_end)
-            res = run_polishing(out_dir=d, figures=figures, progress=say, t_end=te if te > 0 else None)
+            tc = CLEARANCE_T_END if clearance_t_end is None else float(clearance_t_end)
+            res = run_polishing(out_dir=d, figures=figures, progress=say, t_end=te if te > 0 else None,
+                                clearance_t_end=tc if tc > 0 else None)
             path = write_polishing_report(res, d)
         else:
             raise ValueError(case)
@@ -387,7 +393,8 @@ def run_cases(cases, *, json_path: Path | None = None, out_dir: Path | None = No
                        f"({time.time() - t0:.1f} s)")
         for e in res.entries:
             summary.append(f"  {e.id:<28} {e.status.value:<14} paper {fmt(e.paper):>12}  model {fmt(e.model):>12}")
-        for c in res.sections.get("dynamics", {}).get("claims", []):
+        for c in (res.sections.get("dynamics", {}).get("claims", [])
+                  + res.sections.get("clearance", {}).get("claims", [])):
             verdict = {True: "holds", False: "does not hold", None: "not decidable"}[c["holds"]]
             summary.append(f"  claim: {verdict:<14} {c['claim']}")
     if json_path is not None:
