@@ -236,3 +236,41 @@ def test_cli_simulate_with_clearance(tmp_path):
     with xr.open_dataset(out, engine="h5netcdf") as ds:
         assert ds.sizes["bearing"] == 17 and ds.attrs["clearance"] == 1
         assert "impacts_radial" in ds and ds.time.size == 3
+
+
+def test_knots_hand_the_journals_over_without_a_jump(robot, eq38):
+    """Over 6 ms the matrices are refreshed twice (knots at 0, 3 and 6 ms, segments changing at
+    1.5 and 4.5 ms); the journals stay in their static contact, so the platform moves smoothly
+    through the hand-overs. The bearing frames turn with the pose (one frame's in-plane axes
+    swap between these knots): the offsets are carried in the base frame. Measured: the largest
+    change between two outputs 0.012 um; carried in the old frames' coordinates it was 127 um."""
+    ds = pk.simulate(robot, eq38, 6e-3, 1e-3, clearance=True)
+    assert ds.sizes["knot"] == 3
+    u = ds.platform_translation.values
+    assert np.abs(np.diff(u, axis=0)).max() < 1e-7
+    assert ds.attrs["impacts"] == 0
+
+
+def test_analytic_jacobian_matches_finite_differences(tmp_path):
+    """The problem's jacobian (used by the integrator instead of finite differences) against
+    central differences of its rhs, at a state with the journal in contact, sliding and
+    moving (measured on the polishing robot at its static state with random rates: 1.7e-5 of
+    the largest entry for the positions, 3e-10 for the rates)."""
+    rb = spring_variant(tmp_path, "5 um", "10 um")
+    pose = pk.solve_pose(rb, {"x": 0.0, "y": 0.0, "z": 1.1})
+    prob = problem_at(rb, pose, damping=(2e-3, 3e-4))
+    n = prob.n
+    y = np.zeros(2 * n)
+    y[:3] = [6e-6, 1e-6, 6e-6]          # both contacts closed (delta ~1 um)
+    y[n:n + 3] = [1e-3, 2e-4, -1e-3]
+    v0 = np.array([2e-2, 3e-2])
+    J = prob.jacobian(0.0, y, v0)
+    Jf = np.empty_like(J)
+    for j in range(2 * n):
+        h = 1e-12 if j < n else 1e-8
+        yp, ym = y.copy(), y.copy()
+        yp[j] += h
+        ym[j] -= h
+        Jf[:, j] = (prob.rhs(0.0, yp, v0) - prob.rhs(0.0, ym, v0)) / (2 * h)
+    for part in (slice(0, n), slice(n, 2 * n)):
+        assert np.abs(J[:, part] - Jf[:, part]).max() <= 1e-4 * np.abs(Jf[:, part]).max()

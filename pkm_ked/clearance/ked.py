@@ -70,7 +70,9 @@ class ClearanceOptions:
     modal coordinates get the same platform displacement, velocities ``atol`` times
     ``atol_rate`` 1/s); ``h_max`` (s, default the output step); ``cutoff_hz``: interior modes
     kept; ``initial``: "static" | "centred"; ``v_impact_min`` (m/s): floor of the onset
-    velocity of the normal laws' damping (also used for a contact closed from the start);
+    velocity of the normal laws' damping, also the onset velocity of a contact closed from the
+    start (1e-2 m/s: a journal in static contact had no impact to define it; 1e-4 m/s gives a
+    preloaded journal 24 times its critical damping and costs four times the steps);
     ``onset_tolerance`` (m); ``stiffness_scale``: multiplies every contact stiffness K;
     ``cross_mass`` (kg, None: :func:`.ked_model.default_cross_mass`); ``friction``: False
     drops the friction of every bearing; ``restitution``: replaces every bearing's."""
@@ -82,7 +84,7 @@ class ClearanceOptions:
     h_max: float | None = None
     cutoff_hz: float = 1000.0
     initial: str = "static"
-    v_impact_min: float = 1e-4
+    v_impact_min: float = 1e-2
     onset_tolerance: float = 2e-8
     stiffness_scale: float = 1.0
     cross_mass: float | None = None
@@ -330,6 +332,70 @@ class KedContactProblem:
             a += self.Mi_rot @ (self.ct.r_j * ft)  # the friction moment on the journal side
         return np.concatenate([v, a])
 
+    def jacobian(self, t, y, v0):
+        """∂y'/∂y (2n, 2n), analytic: the linear part, each closed contact's normal force
+        (stiffness, damping and the turning of its normal) and the friction force (through
+        F_N, the slip's slope in the regularization zone and the turning tangent)."""
+        n, ne, nb = self.n, self.ne, self.nb
+        ct = self.ct
+        x, v = y[:n], y[n:]
+        E = x[:ne].reshape(-1, 3)
+        Ed = v[:ne].reshape(-1, 3)
+        d, dd, nx, ny, s = ct.penetrations(E, Ed)
+        fn = ct.normal(d, dd, v0)
+        vv = np.maximum(v0, ct.vmin)
+        Jx = -self.MiK.copy()
+        Jv = -self.MiC.copy()
+        dKx = np.zeros((ne, ne))   # ∂Q/∂e per bearing block
+        dKv = np.zeros((ne, ne))   # ∂Q/∂e'
+        J90 = np.array([[0.0, -1.0], [1.0, 0.0]])
+        if self.friction_torque:
+            w = self._w_rel(t, v)
+            vt = -ny * Ed[:, 0] + nx * Ed[:, 1] + ct.r_j * w
+            sp = np.abs(vt) / ct.v_reg
+            mu_hat = ct.mu * np.where(ct.law == 0, np.minimum(sp, 1.0), np.where(
+                ct.law == 2, np.tanh(sp), np.clip((sp - 0.1) / 0.9, 0.0, 1.0)))
+            slope = ct.mu * np.where(ct.law == 0, (sp < 1.0) * 1.0, np.where(
+                ct.law == 2, 1.0 - np.tanh(sp) ** 2, ((sp > 0.1) & (sp < 1.0)) / 0.9)) / ct.v_reg
+        for b in range(nb):
+            i = 3 * b
+            if fn[b] > 0.0:
+                dr = d[b]
+                K, ch, ex = ct.K[b], ct.chi[b], ct.expo[b]
+                nvec = np.array([nx[b], ny[b]])
+                P = (np.eye(2) - np.outer(nvec, nvec)) / (dr + ct.c_r[b])
+                dF_de = K * ex * dr ** (ex - 1.0) * (1.0 + ch * dd[b] / vv[b]) * nvec \
+                    + K * dr ** ex * ch / vv[b] * (P @ Ed[b, :2])
+                dF_dv = K * dr ** ex * ch / vv[b] * nvec
+                dKx[i:i + 2, i:i + 2] = -np.outer(nvec, dF_de) - fn[b] * P
+                dKv[i:i + 2, i:i + 2] = -np.outer(nvec, dF_dv)
+                if self.friction_torque and ct.mu[b] > 0.0:
+                    sg = np.sign(vt[b])
+                    ft = -mu_hat[b] * fn[b] * sg
+                    tvec = J90 @ nvec
+                    dvt_de = np.array([Ed[b, 1], -Ed[b, 0]]) @ P
+                    dft_de = -mu_hat[b] * sg * dF_de - slope[b] * fn[b] * dvt_de
+                    dft_dv = np.zeros(n)
+                    dft_dv[i:i + 2] = -mu_hat[b] * sg * dF_dv - slope[b] * fn[b] * tvec
+                    dft_dv -= slope[b] * fn[b] * ct.r_j[b] * self.model.rot[b]
+                    dKx[i:i + 2, i:i + 2] += ft * (J90 @ P)
+                    col = self.Mi_e[:, i:i + 2] @ tvec + self.Mi_rot[:, b] * ct.r_j[b]
+                    Jx[:, i:i + 2] += np.outer(col, dft_de)
+                    Jv += np.outer(col, dft_dv)
+            ba = nb + b
+            if fn[ba] > 0.0:
+                da = d[ba]
+                K, ch, ex = ct.K[b], ct.chi[b], ct.expo[b]
+                dKx[i + 2, i + 2] = -K * ex * da ** (ex - 1.0) * (1.0 + ch * dd[ba] / vv[ba])
+                dKv[i + 2, i + 2] = -K * da ** ex * ch / vv[ba]
+        Jx[:, :ne] += self.Mi_e @ dKx
+        Jv[:, :ne] += self.Mi_e @ dKv
+        J = np.zeros((2 * n, 2 * n))
+        J[:n, n:] = np.eye(n)
+        J[n:, :n] = Jx
+        J[n:, n:] = Jv
+        return J
+
     def penetrations(self, t, y):
         n, ne = self.n, self.ne
         d, dd, _, _, _ = self.ct.penetrations(y[:ne].reshape(-1, 3), y[n:n + ne].reshape(-1, 3))
@@ -413,8 +479,6 @@ def static_state(model: CBModel, contacts: _Contacts, f, *, max_iter: int = 200)
         if np.abs(g).max() <= 1e-9 * scale:
             break
         step = np.linalg.solve(H + reg * np.eye(ne), -g)
-        if np.abs(step).max() < 1e-7 * cap and np.abs(g).max() <= 1e-6 * scale:
-            break  # round-off: the structural terms are ~1e9 N/m times the offsets
         big = np.abs(step).max()
         if big > cap:
             step *= cap / big
@@ -424,8 +488,10 @@ def static_state(model: CBModel, contacts: _Contacts, f, *, max_iter: int = 200)
             if Pn <= Pi + 1e-4 * lam * slope or lam < 1e-10:
                 break
             lam *= 0.5
+        if lam < 1e-10:
+            break  # no descent left: round-off (the structural terms are ~1e9 N/m x offsets)
         e, Pi, g, H = e + lam * step, Pn, gn, Hn
-    else:
+    if not np.abs(g).max() <= 1e-6 * scale:
         raise SolverError("no static equilibrium with clearance found at t = 0 (force residual "
                           f"{np.abs(g).max():.3g} N of {scale:.3g} N); pass "
                           "clearance_options={'initial': 'centred'}")
@@ -750,7 +816,8 @@ def _merge(total: RunStats, part: RunStats) -> None:
 def _handover(old: _Segment, new: _Segment, y, f_old, f_new):
     """The state carried to a new knot's model: the journal offsets and rates as they are; the
     interior's quasi-static part the new model's (f_q / omega^2), its dynamic remainder and
-    velocity projected M-orthogonally as fields."""
+    velocity projected M-orthogonally as fields. The journal offsets keep their base-frame
+    values (the bearing frames turn with the pose)."""
     mo, mn = old.model, new.model
     ne = 3 * mo.n_b
     no, nn = mo.n, mn.n
@@ -761,7 +828,10 @@ def _handover(old: _Segment, new: _Segment, y, f_old, f_new):
     rv = mo.Phi @ v[ne:]
     xn = np.zeros(nn)
     vn = np.zeros(nn)
-    xn[:ne], vn[:ne] = x[:ne], v[:ne]
+    # the same offsets in the base frame, in the new bearing frames
+    Rt = np.einsum("bji,bjk->bik", mn.R_b, mo.R_b)
+    xn[:ne] = np.einsum("bij,bj->bi", Rt, x[:ne].reshape(-1, 3)).ravel()
+    vn[:ne] = np.einsum("bij,bj->bi", Rt, v[:ne].reshape(-1, 3)).ravel()
     xn[ne:] = f_new[ne:] / mn.omega ** 2 + mn.Phi.T @ (M_full @ r)
     vn[ne:] = mn.Phi.T @ (M_full @ rv)
     return np.concatenate([xn, vn])
