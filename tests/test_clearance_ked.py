@@ -274,3 +274,33 @@ def test_analytic_jacobian_matches_finite_differences(tmp_path):
         Jf[:, j] = (prob.rhs(0.0, yp, v0) - prob.rhs(0.0, ym, v0)) / (2 * h)
     for part in (slice(0, n), slice(n, 2 * n)):
         assert np.abs(J[:, part] - Jf[:, part]).max() <= 1e-4 * np.abs(Jf[:, part]).max()
+
+
+def test_compiled_kernel_equals_the_methods(tmp_path):
+    """With numba and the integrator's kernel protocol, the problem carries compiled kernels
+    (pkm_ked.clearance.ked_kernel) that must compute what its methods compute."""
+    rb = spring_variant(tmp_path, "5 um", "10 um")
+    pose = pk.solve_pose(rb, {"x": 0.0, "y": 0.0, "z": 1.1})
+    prob = problem_at(rb, pose, damping=(2e-3, 3e-4))
+    if getattr(prob, "kernel", None) is None:
+        pytest.skip("no compiled kernels (numba or the integrator's kernel protocol missing)")
+    k, n = prob.kernel, prob.n
+    y = np.zeros(2 * n)
+    y[:3] = [6e-6, 1e-6, 6e-6]
+    y[n:n + 3] = [1e-3, 2e-4, -1e-3]
+    v0 = np.array([2e-2, 3e-2])
+    out = np.empty(2 * n)
+    k.rhs(0.0, y, v0, k.params, out)
+    ref = prob.rhs(0.0, y, v0)
+    assert np.abs(out - ref).max() <= 1e-12 * np.abs(ref).max()
+    J = np.empty((2 * n, 2 * n))
+    k.jacobian(0.0, y, v0, k.params, J)
+    Jr = prob.jacobian(0.0, y, v0)
+    assert np.abs(J - Jr).max() <= 1e-12 * np.abs(Jr).max()
+    d, dd = np.empty(2 * prob.nb), np.empty(2 * prob.nb)
+    k.penetrations(0.0, y, k.params, d, dd)
+    np.testing.assert_allclose(np.concatenate([d, dd]), np.concatenate(prob.penetrations(0.0, y)),
+                               rtol=0, atol=1e-18)
+    o = np.empty(k.n_outputs)
+    k.outputs(0.0, y, v0, k.params, o)
+    np.testing.assert_allclose(o, prob.outputs(0.0, y, v0), rtol=1e-12)

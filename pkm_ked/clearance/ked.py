@@ -312,6 +312,11 @@ class KedContactProblem:
         self.onset_tolerance = np.full(2 * nb, opt.onset_tolerance)
         self.v_impact_min = contacts.vmin.copy()
         self.friction_torque = contacts.any_friction
+        try:  # the compiled kernels need the integrator's kernel protocol and numba
+            from .ked_kernel import kernel_of
+        except ImportError:
+            kernel_of = None
+        self.kernel = None if kernel_of is None else kernel_of(self)
 
     def _w_rel(self, t, x_dot):
         w = self.model.rot @ x_dot
