@@ -268,3 +268,50 @@ def test_unmet_knot_tolerance_warns(polish):
         warnings.simplefilter("error", PkmKedWarning)
         loose = _run(polish, 0.4, knot_tol=0.5)
     assert loose.attrs["knot_tol_met"] == 1
+
+
+def test_knots_see_a_change_between_two_equal_ends():
+    """A change periodic at the knot spacing (the matrices equal at two samples, different
+    between them) is seen: the change is measured at every rigid sample, not only at the
+    ends of an interval."""
+    from pkm_ked.dynamics.simulate import _greedy_knots
+
+    n = 9
+    bump = 1.0 + 0.2 * np.sin(np.pi * np.arange(n) / (n - 1)) ** 2  # equal at 0 and 8
+    G = bump[:, None, None] * np.eye(6)
+    om = np.ones((n, 6))
+    knots, bad = _greedy_knots(G, om, 0.1)
+    assert not bad and knots[0] == 0 and knots[-1] == n - 1
+    assert len(knots) > 2, knots  # the ends alone would have change 0
+    # every sample is within the tolerance of the knot whose segment (midpoint to midpoint)
+    # holds it, and neighbouring knots of each other
+    def change(a, b):
+        return max(np.linalg.norm(G[a] - G[b]) / np.linalg.norm(G[b]), np.abs(om[a] / om[b] - 1).max())
+
+    bounds = [0.5 * (a + b) for a, b in zip(knots[:-1], knots[1:])]
+    for s_ in range(n):
+        k = knots[int(np.searchsorted(bounds, s_, side="left"))]
+        assert change(k, s_) <= 0.1, (s_, k, knots)
+    assert all(change(a, b) <= 0.1 for a, b in zip(knots[:-1], knots[1:]))
+    G[4] *= 1.5  # neighbours 3-4 and 4-5 now differ by more than the tolerance
+    knots, bad = _greedy_knots(G, om, 0.1)
+    assert bad == [3, 4]
+
+
+def test_cli_simulate_rigid_dt(tmp_path):
+    """--rigid-dt (the option the unmet-tolerance warning names) reaches the solver."""
+    from typer.testing import CliRunner
+
+    from pkm_ked.cli import app
+
+    out = tmp_path / "run.nc"
+    args = ["simulate", str(ROBOTS / "polishing_5dof.yaml"), "--trajectory", "polishing-eq38",
+            "--t-end", "0.2s", "--dt", "1ms", "-o", str(out), "--save-every", "10ms", "--quiet"]
+    r = CliRunner().invoke(app, args + ["--rigid-dt", "0.05s"])
+    assert r.exit_code == 0, r.output
+    import xarray as xr
+
+    with xr.open_dataset(out, engine="h5netcdf") as ds:
+        assert ds.sizes["knot"] >= 1
+    bad = CliRunner().invoke(app, args + ["--rigid-dt", "0s"])
+    assert bad.exit_code == 2 and "rigid_dt" in bad.output, bad.output

@@ -79,6 +79,7 @@ def register(app: typer.Typer) -> None:
         rho_inf: float = typer.Option(0.8, "--rho-inf", help="generalized-alpha spectral radius"),
         save_every: Optional[str] = typer.Option(None, "--save-every", help="output interval, e.g. 10ms (default every step)"),
         knot_tol: float = typer.Option(0.02, "--knot-tol", help="allowed change of the matrices between refreshes"),
+        rigid_dt: Optional[str] = typer.Option(None, "--rigid-dt", help="rigid-motion sampling step, e.g. 1s (default min(t_end / 16, 2 s); halved where the knot tolerance needs it)"),
         quiet: bool = typer.Option(False, "--quiet", help="no progress bar"),
         clearance: bool = typer.Option(False, "--clearance", help="the robot file's bearing clearances active (nonlinear contact dynamics)"),
         clearance_method: str = typer.Option("implicit", "--clearance-method", help="with --clearance: implicit (trapezoidal, Newton) | explicit (DOP853)"),
@@ -96,6 +97,7 @@ def register(app: typer.Typer) -> None:
         traj = _trajectory(trajectory, robot)
         T, h = _seconds(t_end, "--t-end"), _seconds(dt, "--dt")
         se = None if save_every is None else _seconds(save_every, "--save-every")
+        rdt = None if rigid_dt is None else _seconds(rigid_dt, "--rigid-dt")
         console = Console(stderr=True)
         with Progress(TextColumn("[bold]simulate"), BarColumn(), TextColumn("{task.percentage:>5.1f} %"),
                       TimeRemainingColumn(), console=console, disable=quiet) as bar:
@@ -103,8 +105,8 @@ def register(app: typer.Typer) -> None:
             extra = ({"clearance": True, "clearance_options": {"method": clearance_method}}
                      if clearance else {})
             ds = run(robot, traj, T, h, method=method, rho_inf=rho_inf, save_every=se,
-                     knot_tol=knot_tol, out=out, progress=lambda f: bar.update(task, completed=f),
-                     **extra)
+                     knot_tol=knot_tol, rigid_dt=rdt, out=out,
+                     progress=lambda f: bar.update(task, completed=f), **extra)
         tr = ds.platform_translation.values * 1e3
         typer.echo(f"wrote {out}: {ds.time.size} instants, {ds.attrs['n_knots']} knots "
                    f"(tolerance {knot_tol}, met: {bool(ds.attrs['knot_tol_met'])}); platform "

@@ -11,12 +11,19 @@ omega x (omega x r) for translations, alpha for rotations, 0 for curvature dof, 
 kinematics (:func:`pkm_ked.trajectory.rigid_motion`, sampled every ``rigid_dt`` and
 interpolated by cubic splines, C^2 in time).
 
-**Knots.** The matrices are refreshed at knots, a subset of the rigid sampling grid chosen by
-bisection so that between neighbouring knots the *change* — the larger of the relative
-change of the platform's compliance (Frobenius norm, rotations scaled by the robot's size) and
-of the six lowest natural frequencies — is at most ``knot_tol``. Knot k's matrices hold from
-the midpoint before it to the midpoint after it; ``frozen=True`` keeps the first pose's for
-the whole run. They are computed in batches and never stored per step.
+**Knots.** The matrices are refreshed at knots, a subset of the rigid sampling grid. The
+*change* between two samples is the larger of the relative change of the platform's
+compliance (Frobenius norm, rotations scaled by the robot's size) and of the six lowest
+natural frequencies. It is measured at every sample (the matrices of the whole grid are
+computed in batches by :func:`pkm_ked.matrices`), and the knots are chosen greedily so that
+every sample is within ``knot_tol`` of the knot whose segment holds it and neighbouring knots
+are within ``knot_tol`` of each other: a change between two knots is seen even when their own
+matrices agree (no aliasing down to the grid step). Where two neighbouring samples already
+differ by more than ``knot_tol`` the grid is refined there (their midpoint added, up to
+:data:`REFINE_LEVELS` halvings); if that is not enough ``met`` is False and a warning names
+``rigid_dt``. Knot k's matrices hold from the midpoint before it to the midpoint after it;
+``frozen=True`` keeps the first pose's for the whole run. Only the knots' models are kept
+past the choice, and each only for its segment.
 
 **Stepping.** Between knots the system is linear time-invariant: in its M-orthonormal modes
 (classical damping) the Newmark or generalized-alpha recurrence runs per mode as a compiled
@@ -36,6 +43,7 @@ no stress stiffening, no feedback of the elastic motion on the trajectory.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from types import SimpleNamespace
 
 import numpy as np
 import scipy.linalg as sla
@@ -102,15 +110,13 @@ class _PoseModel:
     """One pose's constrained model (a row of :func:`pkm_ked.matrices`), its modes and its
     assembly (for the nodes of the rigid-acceleration map)."""
 
-    def __init__(self, mats, i, asm):
+    def __init__(self, mats, i, asm, w2, Phi):
         self.M, self.K = mats.M[i], mats.K[i]
         self.Z, self.gravity = mats.Z[i], mats.gravity[i]
-        self.wrench_map, self.inertia_map = mats.wrench_map[i], mats.inertia_map[i]
+        self.wrench_map = mats.wrench_map[i]
+        self.inertia_map = np.asarray((asm.M.T @ self.Z).T)  # Z^T M_full (M_full symmetric)
         self.asm = asm
-        w2, self.Phi = sla.eigh(self.K, self.M)
-        if np.any(w2 <= 0.0):
-            raise SolverError("the constrained stiffness is not positive definite: a mechanism")
-        self.omega = np.sqrt(w2)
+        self.Phi, self.omega = Phi, np.sqrt(w2)
 
 
 class _KnotModel:
@@ -152,52 +158,145 @@ class _KnotModel:
         return f
 
 
-def _change(a: _PoseModel, b: _PoseModel, L):
-    """The knot change measure between two pose models (see the module doc)."""
-    S = np.diag([1.0, 1.0, 1.0, L, L, L])
-    Ga, Gb = (S @ np.linalg.inv(m.K)[:6, :6] @ S for m in (a, b))
-    dG = np.linalg.norm(Ga - Gb) / np.linalg.norm(Gb)
-    df = np.max(np.abs(a.omega[:6] / b.omega[:6] - 1.0))
-    return float(max(dG, df))
+def _modes_batch(M, K):
+    """All modes of N pencils (K, M) (N, n, n) at once: w2 (N, n) ascending and Phi (N, n, n)
+    M-orthonormal, from the symmetric problem L^-1 K L^-T (M = L L^T). SolverError when a
+    stiffness is not positive definite (a mechanism)."""
+    L = np.linalg.cholesky(M)
+    Li = np.linalg.inv(L)
+    A = Li @ K @ np.swapaxes(Li, 1, 2)
+    w2, V = np.linalg.eigh(0.5 * (A + np.swapaxes(A, 1, 2)))
+    if np.any(w2 <= 0.0):
+        raise SolverError("the constrained stiffness is not positive definite: a mechanism")
+    return w2, np.swapaxes(Li, 1, 2) @ V
 
 
-def _choose_knots(robot, poses, tol, frozen, L):
-    """The knots (indices into ``poses``), their pose models, the change measure between
-    neighbours and whether the tolerance was met on this grid."""
-    from ..solvers.matrices import matrices
+class _Samples:
+    """The change measure's ingredients at every rigid sample (batched :func:`pkm_ked.matrices`):
+    the platform's scaled compliance G (N, 6, 6) and the six lowest frequencies (N, 6); the
+    matrices, modes and assembly views are kept for the knots' models."""
 
-    n = len(poses)
-    cache = {}
+    def __init__(self, robot, poses, L):
+        from ..solvers.matrices import matrices
 
-    def need(idx):
-        new = [i for i in idx if i not in cache]
-        if new:
-            asms = []
-            m = matrices(robot, [poses[i] for i in new], with_inertia=True, assemblies=asms)
-            for j, i in enumerate(new):
-                cache[i] = _PoseModel(m, j, asms[j])
+        views = []
+        self.mats = matrices(robot, poses, assemblies=views)
+        self.views = views
+        self.w2, self.Phi = _modes_batch(self.mats.M, self.mats.K)
+        S = np.array([1.0, 1.0, 1.0, L, L, L])
+        E6 = np.zeros((self.mats.n, 6))
+        E6[:6] = np.eye(6)
+        G = np.linalg.solve(self.mats.K, np.broadcast_to(E6, self.mats.K.shape[:1] + E6.shape))[:, :6]
+        self.G = S[:, None] * G * S[None, :]
+        self.omega6 = np.sqrt(self.w2[:, :6])
 
-    if frozen or n == 1:
-        need([0])
-        return [0], [cache[0]], np.zeros(0), True
-    step = 1
-    while step * 2 < n - 1 and step < 8:
-        step *= 2
-    knots = sorted(set(list(range(0, n, step)) + [n - 1]))
-    met = True
-    while True:
-        need(knots)
-        ch = [_change(cache[a], cache[b], L) for a, b in zip(knots[:-1], knots[1:])]
-        add = []
-        for (a, b), c in zip(zip(knots[:-1], knots[1:]), ch):
-            if c > tol:
-                if b - a > 1:
-                    add.append((a + b) // 2)
-                else:
-                    met = False
-        if not add:
-            return knots, [cache[i] for i in knots], np.array(ch), met
-        knots = sorted(set(knots + add))
+    def model(self, i) -> _PoseModel:
+        return _PoseModel(self.mats, i, self.views[i], self.w2[i], self.Phi[i])
+
+
+def _change(G, om, i, j):
+    """The knot change measure (see the module doc) between samples i and the samples j."""
+    j = np.atleast_1d(j)
+    dG = np.linalg.norm(G[i] - G[j], axis=(1, 2)) / np.linalg.norm(G[j], axis=(1, 2))
+    df = np.max(np.abs(om[i] / om[j] - 1.0), axis=1)
+    return np.maximum(dG, df)
+
+
+def _greedy_knots(G, om, tol):
+    """Knots (sample indices, first and last included) such that every sample is within
+    ``tol`` of the knot whose segment (midpoint to midpoint) holds it, and neighbouring knots
+    are within ``tol`` of each other; ``bad`` the sample intervals (a, a + 1) whose ends are
+    already farther apart than ``tol`` (the grid is too coarse there)."""
+    n = G.shape[0]
+    knots, bad = [0], []
+    k = 0
+    while k < n - 1:
+        best = None
+        j = k + 1
+        while j < n:
+            cj = _change(G, om, k, j)[0]
+            if cj > tol:
+                break
+            mid = 0.5 * (k + j)
+            inner = np.arange(k + 1, j)
+            ok = True
+            if inner.size:
+                first, second = inner[inner <= mid], inner[inner > mid]
+                ok = ((first.size == 0 or _change(G, om, k, first).max() <= tol)
+                      and (second.size == 0 or _change(G, om, j, second).max() <= tol))
+            if ok:
+                best = j
+            j += 1
+        if best is None:  # even the next sample is too far: take it, mark the interval
+            bad.append(k)
+            best = k + 1
+        knots.append(best)
+        k = best
+    return knots, bad
+
+
+def _merge_motion(a, b):
+    """Two rigid motions (``t``, ``poses`` and ``bodies`` of per-time arrays) as one, sorted
+    by time."""
+    from ..trajectory.rigid_motion import BodyMotion
+
+    t = np.concatenate([np.asarray(a.t), np.asarray(b.t)])
+    order = np.argsort(t, kind="stable")
+    poses = [(list(a.poses) + list(b.poses))[i] for i in order]
+    bodies = {}
+    for key, ba in a.bodies.items():
+        bb = b.bodies[key]
+        attrs = {f: np.concatenate([np.asarray(getattr(ba, f)), np.asarray(getattr(bb, f))])[order]
+                 for f in ("R", "p_O", "v_O", "a_O", "omega", "alpha") if hasattr(ba, f)}
+        bodies[key] = BodyMotion(**attrs) if isinstance(ba, BodyMotion) else SimpleNamespace(**attrs)
+    return SimpleNamespace(t=t[order], poses=poses, bodies=bodies)
+
+
+#: halvings of the rigid grid allowed where the knot tolerance needs it
+REFINE_LEVELS = 3
+
+
+def _choose_knots(robot, rm, motion_at, tol, frozen, L):
+    """The knots (indices into the rigid samples), their pose models, the change measure
+    between neighbours, whether the tolerance was met, and the rigid motion (refined: where
+    two neighbouring samples differ by more than ``tol``, their midpoint is added, up to
+    :data:`REFINE_LEVELS` halvings; ``motion_at(t)`` gives the rigid motion at new times)."""
+    if frozen or len(rm.poses) == 1:
+        sm = _Samples(robot, rm.poses[:1], L)
+        return [0], [sm.model(0)], np.zeros(0), True, rm
+    sm = _Samples(robot, rm.poses, L)
+    G, om = sm.G, sm.omega6
+    for level in range(REFINE_LEVELS + 1):
+        knots, bad = _greedy_knots(G, om, tol)
+        if not bad or level == REFINE_LEVELS:
+            break
+        t = np.asarray(rm.t)
+        t_new = 0.5 * (t[bad] + t[np.asarray(bad) + 1])
+        extra = motion_at(t_new)
+        sx = _Samples(robot, extra.poses, L)
+        order = np.argsort(np.concatenate([t, t_new]), kind="stable")
+        rm = _merge_motion(SimpleNamespace(t=t, poses=rm.poses, bodies=rm.bodies),
+                           SimpleNamespace(t=t_new, poses=extra.poses, bodies=extra.bodies))
+        G, om = np.concatenate([G, sx.G])[order], np.concatenate([om, sx.omega6])[order]
+        sm = _Merged(sm, sx, order)
+    change = np.array([_change(G, om, a, b)[0] for a, b in zip(knots[:-1], knots[1:])])
+    return knots, [sm.model(i) for i in knots], change, not bad, rm
+
+
+class _Merged:
+    """Two :class:`_Samples` seen as one, in the order ``order`` of their concatenation."""
+
+    def __init__(self, a, b, order):
+        self.parts = [(a, i) for i in range(_n(a))] + [(b, i) for i in range(_n(b))]
+        self.parts = [self.parts[i] for i in order]
+
+    def model(self, i):
+        src, j = self.parts[i]
+        return src.model(j)
+
+
+def _n(sm):
+    return len(sm.parts) if isinstance(sm, _Merged) else sm.mats.n_poses
 
 
 # ------------------------------------------------------------------ rigid motion
@@ -513,7 +612,7 @@ def simulate(robot, trajectory, t_end, dt, *, damping="file", method: str = "new
     or {"ratios": [...]} (modal damping ratios, the last repeated). ``method``: "newmark"
     (average acceleration) or "gen-alpha" (``rho_inf``). ``knot_tol``: the allowed change of
     the matrices between knots; ``frozen``: one knot at t = 0. ``rigid_dt``: the rigid-motion
-    sampling step (default min(t_end / 16, 2 s)). ``wrench``: a callable t (n,) -> (n, 6)
+    sampling step (default min(t_end / 16, 2 s); halved where the knot tolerance needs it). ``wrench``: a callable t (n,) -> (n, 6)
     [F, M] at the reference point, base frame, instead of the serial chain's.
     ``initial``: "static" (the quasi-static deflection at t = 0, at rest) or "rest".
     ``progress``: a callable(fraction done). ``motion``: a callable t -> rigid motion (as
@@ -579,11 +678,16 @@ def simulate(robot, trajectory, t_end, dt, *, damping="file", method: str = "new
     if motion is None:
         from ..trajectory import rigid_motion
 
-        rm = rigid_motion(robot, trajectory, t_r, check_range=check_range)
+        def motion_at(t):
+            return rigid_motion(robot, trajectory, t, check_range=check_range)
     else:
-        rm = motion(t_r)
+        motion_at = motion
+    rm = motion_at(t_r)
+    if not hasattr(rm, "t"):
+        rm = SimpleNamespace(t=t_r, poses=rm.poses, bodies=rm.bodies)
     L = float(max(np.linalg.norm(np.asarray(limb.mount.xyz)) for limb in robot.limbs) or 1.0)
-    k_idx, pms, change, met = _choose_knots(robot, rm.poses, knot_tol, frozen, L)
+    k_idx, pms, change, met, rm = _choose_knots(robot, rm, motion_at, knot_tol, frozen, L)
+    t_r = np.asarray(rm.t, dtype=float)
     knots = Knots(t=t_r[k_idx], change=change, tol=float(knot_tol), met=bool(met))
     if not met:
         # the refresh tolerance is a promise on the result: say when the grid could not keep it
@@ -593,9 +697,9 @@ def simulate(robot, trajectory, t_end, dt, *, damping="file", method: str = "new
 
         warnings.warn(PkmKedWarning(
             f"the matrices change by up to {float(np.max(change)):.3g} between neighbouring knots, "
-            f"more than the knot tolerance {knot_tol:g}: the rigid-motion grid (every "
-            f"{t_r[1] - t_r[0]:.3g} s) is too coarse to refresh them as asked; pass a smaller "
-            "rigid_dt, or a larger knot_tol"), stacklevel=2)
+            f"more than the knot tolerance {knot_tol:g}, on the rigid-motion grid (every "
+            f"{h_r:.3g} s, halved up to {REFINE_LEVELS} times where needed): pass a smaller "
+            "rigid_dt (CLI: --rigid-dt), or a larger knot_tol (--knot-tol)"), stacklevel=2)
     asm_keys = [b.key for b in pms[0].asm.bodies]
     feats = CubicSpline(t_r, _feature_series(rm, asm_keys), axis=0)
 

@@ -23,7 +23,7 @@ import scipy.linalg as sla
 
 from ..errors import ModelError, SolverError
 
-__all__ = ["Matrices", "CraigBampton", "matrices", "damping_coefficients"]
+__all__ = ["Matrices", "CraigBampton", "matrices", "matrices_loop", "damping_coefficients"]
 
 
 @dataclass(frozen=True)
@@ -188,9 +188,109 @@ def matrices(robot, poses, damping=None, *, cb_modes: int | None = None,
     or (lambda1 1/s, lambda2 s). ``cb_modes``: also return the Craig-Bampton reduction with
     that many fixed-interface modes. ``with_inertia``: also ``inertia_map``. ``assemblies``:
     a list that receives each pose's :class:`pkm_ked.assembly.Assembly` (for callers that
-    need the nodes). Returns :class:`Matrices` (leading axis: poses).
+    need the nodes and joints; poses assembled batched give a view with dense-built sparse
+    K, M, C and no limb substructures). Returns :class:`Matrices` (leading axis: poses).
+    Computed batched over the poses (:mod:`.matrices_batch`), pose by pose where the batched
+    kernels do not apply (:func:`matrices_loop`, the reference).
     Raises SolverError when the constrained model changes size between poses or the
     platform's six dof are not reduced coordinates."""
+    from ..assembly import assemble
+    from .matrices_batch import assemble_batch, eliminate_batch
+
+    lam = damping_coefficients(robot, damping)
+    plist = _as_poses(robot, poses)
+    N = len(plist)
+    parts = []  # (pose indices, Matrices) in pieces, merged in pose order below
+    views = [None] * N
+    try:
+        ref = assemble(robot, plist[0])
+        per = int(np.clip(CHUNK_ENTRIES // ref.n_dofs**2, 8, 512))
+    except SolverError:  # the per-pose path raises it with its context
+        ref, per = None, N
+    for c0 in range(0, N, per):
+        idx = np.arange(c0, min(c0 + per, N))
+        chunk = [plist[i] for i in idx]
+        try:
+            ba = None if ref is None else assemble_batch(robot, chunk, ref if c0 == 0 else None)
+        except Exception:  # noqa: BLE001 - any pose the kernels refuse: the per-pose path decides
+            ba = None
+        if ba is None or not ba.ok.any():
+            parts.append((idx, None))
+            continue
+        Z, masters, _, ok = eliminate_batch(ba.C)
+        ok &= ba.ok & np.all(np.isfinite(ba.K), axis=(1, 2)) & np.all(np.isfinite(ba.M), axis=(1, 2))
+        good = np.flatnonzero(ok)
+        if good.size:
+            Zg = Z[good]
+            Zt = np.swapaxes(Zg, 1, 2)
+            K_r, M_r = Zt @ ba.K[good] @ Zg, Zt @ ba.M[good] @ Zg
+            K_r = 0.5 * (K_r + np.swapaxes(K_r, 1, 2))
+            M_r = 0.5 * (M_r + np.swapaxes(M_r, 1, 2))
+            im = Zt @ np.swapaxes(ba.M[good], 1, 2) if with_inertia else None
+            part = dict(M=M_r, K=K_r, Z=Zg, masters=masters[good],
+                        gravity=np.einsum("nji,nj->ni", Zg, ba.F_gravity[good]),
+                        wrench_map=np.swapaxes(Zg[:, :6], 1, 2), inertia_map=im)
+            parts.append((idx[good], part))
+            if assemblies is not None:
+                for j in good:
+                    views[idx[j]] = ba.view(int(j), chunk[j])
+            labels = tuple(ba.ref.dof_labels())
+        bad = np.flatnonzero(~ok)
+        if bad.size:
+            parts.append((idx[bad], None))
+    pieces = []
+    for idx, part in parts:
+        if part is None:
+            asms = [] if assemblies is not None else None
+            m = matrices_loop(robot, [plist[i] for i in idx], with_inertia=with_inertia,
+                              assemblies=asms)
+            part = dict(M=m.M, K=m.K, Z=m.Z, masters=m.masters, gravity=m.gravity,
+                        wrench_map=m.wrench_map, inertia_map=m.inertia_map)
+            labels = m.dof_labels
+            if asms is not None:
+                for i, a in zip(idx, asms):
+                    views[i] = a
+        pieces.append((idx, part))
+    n_r = {p["K"].shape[-1] for _, p in pieces}
+    if len(n_r) > 1:
+        raise SolverError("the constrained model changes size between poses "
+                          f"({' and '.join(map(str, sorted(n_r)))} dof): matrices of one "
+                          "layout are needed along a trajectory")
+    order = np.argsort(np.concatenate([idx for idx, _ in pieces]), kind="stable")
+
+    def merged(key):
+        if pieces[0][1][key] is None:
+            return None
+        if len(pieces) == 1:  # already in pose order
+            return pieces[0][1][key]
+        return np.concatenate([p[key] for _, p in pieces], axis=0)[order]
+
+    out = {k: merged(k) for k in ("M", "K", "Z", "masters", "gravity", "wrench_map", "inertia_map")}
+    if not np.all(out["masters"][:, :6] == np.arange(6)):
+        raise SolverError("the platform's six dof are not independent coordinates of the "
+                          "constrained model at this pose (a rigid joint fixes them)")
+    if assemblies is not None:
+        assemblies.extend(views)
+    M, K = out["M"], out["K"]
+    C = None if lam is None else lam[0] * M + lam[1] * K
+    coords = {}
+    for name in getattr(plist[0], "coords", {}):
+        coords[name] = np.array([float(p.coords[name]) for p in plist])
+    cb = None if cb_modes is None else _craig_bampton(M, K, int(cb_modes))
+    return Matrices(M=M, K=K, C=C, Z=out["Z"], masters=out["masters"], dof_labels=labels,
+                    gravity=out["gravity"], wrench_map=out["wrench_map"], coordinates=coords,
+                    damping=lam, cb=cb, inertia_map=out["inertia_map"])
+
+
+#: entries of one dense (poses, n_full, n_full) array per batch of :func:`matrices` (8 bytes
+#: each; a batch holds a few such arrays)
+CHUNK_ENTRIES = 2_500_000
+
+
+def matrices_loop(robot, poses, damping=None, *, cb_modes: int | None = None,
+                  with_inertia: bool = False, assemblies: list | None = None) -> Matrices:
+    """:func:`matrices` pose by pose (one full assembly and elimination each): the reference
+    of the batched path, and its fallback."""
     from ..assembly import assemble
     from .modal import reduced_matrices
 
