@@ -8,17 +8,20 @@
    same method: Newmark beta 1/4, gamma 1/2), measured in this run; the ratio is printed.
 2. The full 400 s of Eq. (38) (the polishing robot's built-in trajectory) at dt = 1 ms with
    the file's damping, knots by the default tolerance, the serial chain's wrench evaluated
-   every ``--load-dt`` (2 ms) and interpolated: wall time, the real-time factor and the peak
-   memory (tracemalloc of Python allocations and the process's peak RSS); then what that
-   sampling changes over the first 4 s against the wrench at every step.
+   every ``--load-dt`` (5 ms) and interpolated (6-point Lagrange): wall time, the real-time
+   factor (wall and process CPU, with the machine's load average: a shared machine stretches
+   the wall time), knots and whether the tolerance was met, the process's peak RSS; then what
+   that sampling changes over the first 4 s against the wrench at every step (the wrench
+   itself and the motion errors). ``--profile N`` runs it under cProfile and prints the N top
+   entries; ``--skip-constant`` skips part 1; ``--t-end 20`` a shorter run.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import resource
 import time
-import tracemalloc
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +31,8 @@ import pkm_ked as pk
 from pkm_ked.dynamics import ModalPropagator, integrate, newmark_parameters
 
 ROBOT = Path(__file__).resolve().parents[1] / "robots" / "polishing_5dof.yaml"
+#: the serial chain's wrench sampling of the full run (6-point Lagrange in between)
+LOAD_DT = 5e-3
 
 
 def constant_matrices(n_steps: int, n_exudyn: int, n_plain: int) -> None:
@@ -68,40 +73,53 @@ def constant_matrices(n_steps: int, n_exudyn: int, n_plain: int) -> None:
           f"{np.max(np.abs(u_exu[same] - Phi @ q[:, same - 1])) / np.abs(u).max():.2e} (relative)")
 
 
-def full_run(t_end: float, load_dt: float) -> None:
-    try:
-        from pkm_ked.trajectory import builtin
-    except ImportError:
-        print("full run: pkm_ked.trajectory is not available in this version")
-        return
+def full_run(t_end: float, load_dt: float, profile: int) -> None:
     import xarray as xr
+
+    from pkm_ked.trajectory import builtin
 
     xr.Dataset({"a": ("t", np.zeros(3))}, coords={"t": np.arange(3.0)})  # import-time work
     robot = pk.load_robot(str(ROBOT))
     traj = builtin("polishing-eq38")
-    tracemalloc.start()
-    t0 = time.perf_counter()
+    pk.simulate(robot, traj, 0.1, 1e-3, save_every=0.01, load_dt=load_dt)  # lazy imports, caches
+    prof = None
+    if profile:
+        import cProfile
+
+        prof = cProfile.Profile()
+    rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    t0, c0 = time.perf_counter(), time.process_time()
+    if prof is not None:
+        prof.enable()
     ds = pk.simulate(robot, traj, t_end, 1e-3, save_every=0.01, load_dt=load_dt)
-    wall = time.perf_counter() - t0
-    _, peak = tracemalloc.get_traced_memory()
-    tracemalloc.stop()
+    if prof is not None:
+        prof.disable()
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"Eq. (38), {t_end:g} s at dt = 1 ms ({int(round(t_end / 1e-3))} steps), serial "
-          f"wrench every {load_dt * 1e3:g} ms: wall {wall:.2f} s, {t_end / wall:.1f}x real time; "
-          f"knots {ds.attrs['n_knots']} (tol {ds.attrs['knot_tol']}, met: "
-          f"{bool(ds.attrs['knot_tol_met'])}); peak Python allocations {peak / 2**20:.0f} MB, "
-          f"peak RSS {rss:.0f} MB")
+          f"wrench every {load_dt * 1e3:g} ms{' (under cProfile)' if prof else ''}: wall {wall:.2f} s, "
+          f"{t_end / wall:.1f}x real time (process CPU {cpu:.2f} s, {t_end / cpu:.1f}x; the "
+          f"machine's load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores); knots "
+          f"{ds.attrs['n_knots']} (tol {ds.attrs['knot_tol']}, met: {bool(ds.attrs['knot_tol_met'])}, "
+          f"largest change {ds.attrs['knot_change_max']:.4g}); peak RSS of the process {rss:.0f} MB "
+          f"({rss0:.0f} MB before the run)")
+    if prof is not None:
+        import pstats
+
+        pstats.Stats(prof).sort_stats("cumulative").print_stats(profile)
     tr, rot = ds.platform_translation.values, ds.platform_rotation.values
     for i, c in enumerate("xyz"):
         print(f"  {c}: translation {tr[:, i].min() * 1e3:+.5f}..{tr[:, i].max() * 1e3:+.5f} mm, "
               f"rotation {rot[:, i].min():+.3e}..{rot[:, i].max():+.3e} rad")
-    # what sampling the serial wrench costs in accuracy: 4 s, every step vs every load_dt
-    short = [pk.simulate(robot, traj, 4.0, 1e-3, save_every=0.01, load_dt=h,
-                         outputs=("platform",)) for h in (None, load_dt)]
-    a, b = (d.platform_translation.values for d in short)
-    print(f"  serial wrench every {load_dt * 1e3:g} ms vs every step (first 4 s): max difference "
-          f"{np.abs(a - b).max():.2e} m, {np.abs(a - b).max() / np.ptp(b, axis=0).max():.1e} of the "
-          "error's range")
+    # what sampling the serial wrench costs in accuracy: 4 s saved at every step, the wrench
+    # evaluated at every step vs every load_dt (interpolated)
+    short = [pk.simulate(robot, traj, 4.0, 1e-3, load_dt=h, outputs=("platform", "wrench"))
+             for h in (None, load_dt)]
+    for name in ("wrench_force", "wrench_moment", "platform_translation", "platform_rotation"):
+        a, b = (d[name].values for d in short)
+        print(f"  {name}: serial wrench every {load_dt * 1e3:g} ms vs every step (first 4 s, "
+              f"every step): max difference {np.abs(a - b).max():.2e} "
+              f"({np.abs(a - b).max() / np.ptp(a, axis=0).max():.1e} of its range)")
 
 
 if __name__ == "__main__":
@@ -110,8 +128,12 @@ if __name__ == "__main__":
     ap.add_argument("--exudyn-steps", type=int, default=20_000)
     ap.add_argument("--plain-steps", type=int, default=5_000)
     ap.add_argument("--t-end", type=float, default=400.0)
-    ap.add_argument("--load-dt", type=float, default=2e-3)
+    ap.add_argument("--load-dt", type=float, default=LOAD_DT)
+    ap.add_argument("--profile", type=int, default=0, metavar="N",
+                    help="run the full run under cProfile and print its N top entries (cumulative)")
+    ap.add_argument("--skip-constant", action="store_true", help="only the full run")
     a = ap.parse_args()
-    constant_matrices(a.steps, a.exudyn_steps, a.plain_steps)
+    if not a.skip_constant:
+        constant_matrices(a.steps, a.exudyn_steps, a.plain_steps)
     if a.t_end > 0:
-        full_run(a.t_end, a.load_dt)
+        full_run(a.t_end, a.load_dt, a.profile)

@@ -315,3 +315,69 @@ def test_cli_simulate_rigid_dt(tmp_path):
         assert ds.sizes["knot"] >= 1
     bad = CliRunner().invoke(app, args + ["--rigid-dt", "0s"])
     assert bad.exit_code == 2 and "rigid_dt" in bad.output, bad.output
+
+
+def test_trajectory_out_of_reach_names_time_and_limb(polish):
+    """Past the declared ranges (check_range=False) the trajectory leaves the workspace: the
+    pose at that instant cannot be solved, and the error names the instant and the limb."""
+    from pkm_ked.errors import KinematicsError
+
+    traj = pk.trajectory.from_function(
+        polish, lambda t: np.stack([0.5 + 0.2 * t, 0 * t, 1.1 + 0 * t]
+                                   + [0 * t] * len(polish.serial_chain.joint_names), axis=1))
+    with pytest.raises(KinematicsError) as e:
+        simulate(polish, traj, 2.0, 1e-3, check_range=False)
+    # x = 0.7 m (t = 1 s, a sample of the 0.125 s grid) is the first out of reach (leg3's
+    # rod would leave its cylinder; x = 0.5 m is reachable)
+    with pytest.raises(KinematicsError) as direct:
+        pk.kinematics.solve_pose(polish, dict(x=0.7, y=0.0, z=1.1), check_range=False)
+    assert e.value.limb == direct.value.limb == "leg3"
+    msg = str(e.value)
+    t_bad = float(msg.split("at t = ")[1].split(" s")[0])
+    assert 0.0 < t_bad <= 1.0 and "leg3" in msg, msg
+    pk.kinematics.solve_pose(polish, dict(x=0.5 + 0.2 * (t_bad - 0.125), y=0.0, z=1.1),
+                             check_range=False)  # the sample before is reachable
+
+
+def _tight_stroke_robot(tmp_path):
+    """The polishing robot with the UPS legs' stroke limited to 250 mm (the file's first
+    ``limits: [0 mm, 550 mm]``, the legs' shared chain), its URDF beside it."""
+    import shutil
+
+    text = (ROBOTS / "polishing_5dof.yaml").read_text()
+    i = text.index("limits: [0 mm, 550 mm]")
+    path = tmp_path / "polishing_tight.yaml"
+    path.write_text(text[:i] + "limits: [0 mm, 250 mm]" + text[i + len("limits: [0 mm, 550 mm]"):])
+    shutil.copy(ROBOTS / "polishing_serial_chain.urdf", tmp_path / "polishing_serial_chain.urdf")
+    return path
+
+
+def test_trajectory_outside_a_joint_limit_names_time_and_limb(tmp_path):
+    """Inside the declared coordinate ranges but outside a joint's limits of the file: the
+    first rigid sample past it stops the run, naming the time and the limb (leg3's stroke
+    grows with x); the CLI exits 2 with the same message."""
+    from pkm_ked.errors import KinematicsError
+    from pkm_ked.kinematics import joint_limit_violations
+
+    path = _tight_stroke_robot(tmp_path)
+    robot = pk.load_robot(str(path))
+    n_s = len(robot.serial_chain.joint_names)
+    traj = pk.trajectory.from_function(
+        robot, lambda t: np.stack([0.1 * t, 0 * t, 1.1 + 0 * t] + [0 * t] * n_s, axis=1))
+    with pytest.raises(KinematicsError) as e:
+        simulate(robot, traj, 3.0, 1e-3)
+    # expected: the first instant of the rigid grid (every 3 / 16 s) whose pose violates a limit
+    grid = np.linspace(0.0, 3.0, 17)
+    first = next(t for t in grid if joint_limit_violations(
+        robot, pk.kinematics.solve_pose(robot, dict(x=0.1 * t, y=0.0, z=1.1), check_limits=False)))
+    msg = str(e.value)
+    assert e.value.limb == "leg3" and f"at t = {first:.6g} s" in msg and "stroke" in msg, msg
+    from typer.testing import CliRunner
+
+    from pkm_ked.cli import app
+
+    r = CliRunner().invoke(app, ["simulate", str(path), "--trajectory", "polishing-eq38",
+                                 "--t-end", "0.2s", "--dt", "1ms", "-o", str(tmp_path / "r.nc"),
+                                 "--quiet"])
+    assert r.exit_code == 2 and "leg3" in r.output and "at t = 0 s" in r.output, r.output
+    assert "Traceback" not in r.output

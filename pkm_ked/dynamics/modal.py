@@ -30,6 +30,11 @@ import numpy as np
 import scipy.linalg as sla
 from scipy.signal import lfilter
 
+try:  # the compiled kernel behind lfilter, without its per-call argument checks (~5 us)
+    from scipy.signal._sigtools import _linear_filter
+except ImportError:  # pragma: no cover - another scipy layout: the public function
+    _linear_filter = None
+
 from ..errors import ModelError, SolverError
 from .integrators import StepParameters
 
@@ -147,9 +152,12 @@ class ModalPropagator:
         zi = np.stack([xi, np.einsum("mij,mj->mi", self.P1, xi),
                        np.einsum("mij,mj->mi", self.P2, xi)], axis=2)  # (m, 3 comp, 3)
         out = np.empty((3, m, L))
-        s = f[:, 1:]
+        s = np.ascontiguousarray(f[:, 1:], dtype=float)
         for i in range(m):
             d = self.den[i]
             for c in range(3):
-                out[c, i], _ = lfilter(self.num[i, c], d, s[i], zi=zi[i, c])
+                if _linear_filter is not None:  # same arguments as lfilter passes it (a[0] = 1)
+                    out[c, i], _ = _linear_filter(self.num[i, c], d, s[i], -1, zi[i, c])
+                else:  # pragma: no cover
+                    out[c, i], _ = lfilter(self.num[i, c], d, s[i], zi=zi[i, c])
         return out[0], out[1], out[2]

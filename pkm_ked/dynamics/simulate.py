@@ -256,19 +256,29 @@ def _merge_motion(a, b):
 REFINE_LEVELS = 3
 
 
-def _choose_knots(robot, rm, motion_at, tol, frozen, L):
+def _choose_knots(robot, poses, tol, frozen, L):
+    """(knots, their pose models, change, met) on the given rigid samples ``poses``, without
+    refining the grid (see :func:`_choose_knots_refined`)."""
+    rm = SimpleNamespace(t=np.arange(len(poses), dtype=float), poses=list(poses), bodies={})
+    knots, pms, change, met, _ = _choose_knots_refined(robot, rm, None, tol, frozen, L, levels=0)
+    return knots, pms, change, met
+
+
+def _choose_knots_refined(robot, rm, motion_at, tol, frozen, L, levels=None):
     """The knots (indices into the rigid samples), their pose models, the change measure
     between neighbours, whether the tolerance was met, and the rigid motion (refined: where
     two neighbouring samples differ by more than ``tol``, their midpoint is added, up to
-    :data:`REFINE_LEVELS` halvings; ``motion_at(t)`` gives the rigid motion at new times)."""
+    ``levels`` (default :data:`REFINE_LEVELS`) halvings; ``motion_at(t)`` gives the rigid
+    motion at new times)."""
+    levels = REFINE_LEVELS if levels is None else int(levels)
     if frozen or len(rm.poses) == 1:
         sm = _Samples(robot, rm.poses[:1], L)
         return [0], [sm.model(0)], np.zeros(0), True, rm
     sm = _Samples(robot, rm.poses, L)
     G, om = sm.G, sm.omega6
-    for level in range(REFINE_LEVELS + 1):
+    for level in range(levels + 1):
         knots, bad = _greedy_knots(G, om, tol)
-        if not bad or level == REFINE_LEVELS:
+        if not bad or level == levels:
             break
         t = np.asarray(rm.t)
         t_new = 0.5 * (t[bad] + t[np.asarray(bad) + 1])
@@ -297,6 +307,20 @@ class _Merged:
 
 def _n(sm):
     return len(sm.parts) if isinstance(sm, _Merged) else sm.mats.n_poses
+
+
+def _check_limits(robot, t, poses):
+    """KinematicsError naming the time and the limb at the first rigid sample whose pose is
+    outside a joint limit of the robot file (:func:`pkm_ked.kinematics.check_joint_limits`)."""
+    from ..errors import KinematicsError
+    from ..kinematics import check_joint_limits
+    from ..trajectory.rigid_motion import _at_time
+
+    for tk, p in zip(np.asarray(t, dtype=float), poses):
+        try:
+            check_joint_limits(robot, p)
+        except KinematicsError as err:
+            raise _at_time(err, float(tk)) from None
 
 
 # ------------------------------------------------------------------ rigid motion
@@ -352,13 +376,16 @@ class _Platform:
 
 class _ChainLoads:
     """The serial chain's loads on the platform, base frame, moments about the reference
-    point: ``loads(t)`` -> ``(W_load, W_total, r_tool)``. W_total (L, 6) is the chain's full
-    wrench (gravity, process force, inertia: the equivalent load of the paper's Fig. 10),
-    evaluated at every instant (or every ``load_dt`` and interpolated by cubic splines when
-    ``load_dt`` > dt); W_load = W_total minus what the chain's rest payloads already put in
-    the model's weights and mass (that part moves with the platform only, so it is taken on
-    the rigid sampling grid and interpolated like the rigid motion); r_tool (L, 3) the tool
-    point relative to the reference point."""
+    point: ``loads(t)`` -> ``(W_load, more)``. W_load (L, 6) at every instant t is the
+    chain's full wrench W_total (gravity, process force, inertia: the equivalent load of the
+    paper's Fig. 10) minus what the chain's rest payloads already put in the model's weights
+    and mass (that part moves with the platform only, so it is taken on the rigid sampling
+    grid and interpolated like the rigid motion); ``more(idx)`` gives W_total (k, 6) and the
+    tool point relative to the reference point r_tool (k, 3) at the instants t[idx] only (the
+    saved ones). The chain is evaluated at every instant, or, when ``load_dt`` > dt, every
+    ``load_dt`` on a fixed grid and interpolated by :data:`LOAD_POINTS`-point Lagrange
+    polynomials (the nearest nodes of that grid: the same interpolant whatever the block;
+    error O(load_dt^6 d^6W/dt^6), measured by benchmarks/ked.py)."""
 
     def __init__(self, robot, trajectory, t_r, body, serial_model, r_ref, load_dt, dt):
         from ..serial.kinematics import chain_motion
@@ -398,15 +425,61 @@ class _ChainLoads:
         return W, fr.p + fr.R @ np.asarray(self.chain.tool.xyz, float) - p_ref
 
     def __call__(self, t):
-        if self.load_dt > self.dt * (1 + 1e-9):
-            h = self.load_dt
-            lo, hi = max(t[0] - 2 * h, 0.0), min(t[-1] + 2 * h, self.t_end)
-            tc = np.linspace(lo, hi, max(int(np.ceil((hi - lo) / h)) + 1, 4))
+        """(W_load, W_total, r_tool) at every instant t."""
+        W_load, more = self.block(t)
+        W_tot, r_tool = more(np.arange(np.size(t)))
+        return W_load, W_tot, r_tool
+
+    def block(self, t):
+        """(W_load at every instant t, more(idx) -> (W_total, r_tool) at t[idx])."""
+        h = self.load_dt
+        K = int(np.floor(self.t_end / h + 1e-9))
+        if h > self.dt * (1 + 1e-9) and K + 1 >= LOAD_POINTS:
+            k0 = max(int(np.floor(t[0] / h)) - LOAD_POINTS // 2, 0)
+            k1 = min(int(np.floor(t[-1] / h)) + LOAD_POINTS // 2 + 1, K)
+            tc = np.arange(k0, k1 + 1) * h
+            if k1 == K and self.t_end - K * h > 1e-9 * h:
+                tc = np.append(tc, self.t_end)
             Wc, rc = self._exact(tc)
-            W, r_tool = CubicSpline(tc, Wc, axis=0)(t), CubicSpline(tc, rc, axis=0)(t)
+            j0, wts = _lagrange(tc, t, LOAD_POINTS)
+            W_load = _interp(Wc - self.rest(tc), j0, wts)
+
+            def more(idx):
+                return (W_load[idx] + self.rest(t[idx]), _interp(rc, j0[idx], wts[idx]))
         else:
             W, r_tool = self._exact(t)
-        return W - self.rest(t), W, r_tool
+            W_load = W - self.rest(t)
+
+            def more(idx):
+                return W[idx], r_tool[idx]
+        return W_load, more
+
+
+#: nodes of the Lagrange interpolation of the serial chain's wrench (load_dt > dt)
+LOAD_POINTS = 6
+
+
+def _lagrange(x, t, n):
+    """First node j0 (L,) and weights (L, n) of the n-point Lagrange interpolation at times t
+    (L,) from the sorted nodes x: the n nodes around each t (n/2 on each side, fewer at the
+    ends)."""
+    j0 = np.clip(np.searchsorted(x, t, side="right") - n // 2, 0, x.size - n)
+    X = x[j0[:, None] + np.arange(n)]
+    d = t[:, None] - X
+    w = np.ones_like(X)
+    for j in range(n):
+        for m in range(n):
+            if m != j:
+                w[:, j] *= d[:, m] / (X[:, j] - X[:, m])
+    return j0, w
+
+
+def _interp(vals, j0, w):
+    """sum_j w[:, j] vals[j0 + j]: (L, ...) from node values (n_nodes, ...)."""
+    out = w[:, 0, None] * vals[j0]
+    for j in range(1, w.shape[1]):
+        out += w[:, j, None] * vals[j0 + j]
+    return out
 
 
 def _given_loads(wrench):
@@ -419,9 +492,20 @@ def _given_loads(wrench):
             w = np.asarray(wrench(t), dtype=float).reshape(t.size, 6)
             if not np.all(np.isfinite(w)):
                 raise _bad("the wrench is not finite", "finite [F, M] (N, N m)", "NaN or inf")
-        return w, w, None
+        return w, lambda idx: (w[idx], None)
 
-    return loads
+    return _GivenLoads(loads)
+
+
+class _GivenLoads:
+    """A given wrench as :class:`_ChainLoads`: ``block(t)`` -> (w, more), ``(t)`` -> (w, w, None)."""
+
+    def __init__(self, block):
+        self.block = block
+
+    def __call__(self, t):
+        w, _ = self.block(t)
+        return w, w, None
 
 
 # ------------------------------------------------------------------ output
@@ -618,9 +702,10 @@ def simulate(robot, trajectory, t_end, dt, *, damping="file", method: str = "new
     ``progress``: a callable(fraction done). ``motion``: a callable t -> rigid motion (as
     :func:`pkm_ked.trajectory.rigid_motion`), for trajectories given another way.
     ``load_dt``: evaluate the serial chain's wrench every ``load_dt`` s and interpolate it
-    by cubic splines (default: every step, exact).
+    by 6-point Lagrange polynomials (default: every step, exact).
     ``check_range``: stop (KinematicsError naming the time) where a coordinate leaves its
-    declared range; an unreachable pose always stops, naming the time and the limb.
+    declared range, and (naming the time and the limb) at the first rigid sample outside a
+    joint limit of the file; an unreachable pose always stops, naming the time and the limb.
     ``clearance``: True (the robot file's bearing clearances, their nominal values) or a
     mapping {bearing name: {"radial": m, "axial": m}} overriding some: the coupled nonlinear
     run of :func:`pkm_ked.clearance.ked.simulate_clearance` (``clearance_options``: its
@@ -675,18 +760,21 @@ def simulate(robot, trajectory, t_end, dt, *, damping="file", method: str = "new
     h_r = min(t_end / 16, 2.0) if rigid_dt is None else _positive_time("rigid_dt", rigid_dt)
     n_r = max(int(np.ceil(t_end / h_r - 1e-9)), 3)
     t_r = np.linspace(0.0, t_end, n_r + 1)
-    if motion is None:
-        from ..trajectory import rigid_motion
+    def motion_at(t):
+        if motion is None:
+            from ..trajectory import rigid_motion
 
-        def motion_at(t):
-            return rigid_motion(robot, trajectory, t, check_range=check_range)
-    else:
-        motion_at = motion
+            m = rigid_motion(robot, trajectory, t, check_range=check_range)
+        else:
+            m = motion(t)
+        if check_range:
+            _check_limits(robot, t, m.poses)
+        return m
     rm = motion_at(t_r)
     if not hasattr(rm, "t"):
         rm = SimpleNamespace(t=t_r, poses=rm.poses, bodies=rm.bodies)
     L = float(max(np.linalg.norm(np.asarray(limb.mount.xyz)) for limb in robot.limbs) or 1.0)
-    k_idx, pms, change, met, rm = _choose_knots(robot, rm, motion_at, knot_tol, frozen, L)
+    k_idx, pms, change, met, rm = _choose_knots_refined(robot, rm, motion_at, knot_tol, frozen, L)
     t_r = np.asarray(rm.t, dtype=float)
     knots = Knots(t=t_r[k_idx], change=change, tol=float(knot_tol), met=bool(met))
     if not met:
@@ -736,8 +824,8 @@ def simulate(robot, trajectory, t_end, dt, *, damping="file", method: str = "new
 
     def loads(model, s0, s1):
         t = np.arange(s0, s1 + 1) * dt
-        w, w_tot, r_tool = chain_loads(t)
-        return model.loads(w, t), dict(w=w, w_tot=w_tot, r_tool=r_tool, t=t), t
+        w, more = chain_loads.block(t)
+        return model.loads(w, t), dict(w=w, more=more, off=0, t=t), t
 
     def save(model, q, qd, qdd, ld, t, ks):
         """Keep the instants ks (step numbers) that are multiples of the stride; ``ld`` the
@@ -747,13 +835,14 @@ def simulate(robot, trajectory, t_end, dt, *, damping="file", method: str = "new
             return
         vals = {}
         qk = q[:, keep]
+        w_tot, r_tool = ld["more"](keep + ld["off"])
         u6 = (model.Psi[:6] @ qk).T
         if "platform" in outputs:
             vals["platform_translation"], vals["platform_rotation"] = u6[:, :3], u6[:, 3:]
         if has_tool:
-            vals["tool_translation"] = u6[:, :3] + np.cross(u6[:, 3:], ld["r_tool"][keep])
+            vals["tool_translation"] = u6[:, :3] + np.cross(u6[:, 3:], r_tool)
         if "wrench" in outputs:
-            w = ld["w_tot"][keep]
+            w = w_tot
             vals["wrench_force"], vals["wrench_moment"] = w[:, :3], w[:, 3:]
         if model.reactions is not None:
             tot, dyn = model.reactions(qk, qd[:, keep], qdd[:, keep], ld["w"][keep],
@@ -764,7 +853,9 @@ def simulate(robot, trajectory, t_end, dt, *, damping="file", method: str = "new
         writer.add(t[keep], vals)
 
     def rows(ld, sl):
-        return {k: (None if v is None else v[sl]) for k, v in ld.items()}
+        """The loads' pieces from instant ``sl.start`` of the block on."""
+        k = sl.start or 0
+        return dict(w=ld["w"][sl], t=ld["t"][sl], more=ld["more"], off=ld["off"] + k)
 
     x = None
     prev = None

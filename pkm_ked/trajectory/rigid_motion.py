@@ -304,7 +304,10 @@ def rigid_motion(robot, trajectory: Trajectory, t, *, check_range: bool = True,
             got = _newton(spec, ind, x_prev + h * xd_prev + 0.5 * h * h * xdd_prev)
         if got is not None:
             x, ev = got
-            pose = _build_pose(spec, ind, values, x, ev)
+            try:  # a closed loop can still leave a telescopic joint's stroke
+                pose = _build_pose(spec, ind, values, x, ev)
+            except KinematicsError as err:
+                raise _at_time(err, tk) from None
         else:
             try:
                 pose = solve_pose(robot, values, check_range=check_range, initial=prev)
