@@ -660,11 +660,13 @@ class _Reactions:
         self.Aqdd = -RS @ MPsi
         B = np.zeros((n, 6))
         B[:6] = np.eye(6)
-        # static reaction map under F_ext: u_s = Z K_r^-1 Z^T F_ext
-        Qs = (Ru - RS @ K) @ (pm.Z @ np.linalg.solve(pm.K, pm.Z.T)) + RS  # (6J, n)
+        # static reaction map under F_ext: u_s = Z K_r^-1 Z^T F_ext, applied to the only two
+        # external loads it meets (the weights and a wrench at the reference point)
         Fg = asm.F_gravity
-        self.r0, self.r0_s = RS @ Fg, Qs @ Fg
-        self.Aw, self.Aw_s = RS @ B, Qs @ B
+        FB = np.column_stack([Fg, B])  # (n, 7)
+        QsFB = (Ru - RS @ K) @ (pm.Z @ np.linalg.solve(pm.K, pm.Z.T @ FB)) + RS @ FB
+        self.r0, self.r0_s = RS @ Fg, QsFB[:, 0]
+        self.Aw, self.Aw_s = RS @ B, QsFB[:, 1:]
         self.Aphi = -RS @ (M @ feats_G)
 
     def __call__(self, q, qd, qdd, w, phi):
