@@ -176,11 +176,11 @@ class _Samples:
     the platform's scaled compliance G (N, 6, 6) and the six lowest frequencies (N, 6); the
     matrices, modes and assembly views are kept for the knots' models."""
 
-    def __init__(self, robot, poses, L):
-        from ..solvers.matrices import matrices
+    def __init__(self, robot, poses, L, loop=False):
+        from ..solvers.matrices import matrices, matrices_loop
 
         views = []
-        self.mats = matrices(robot, poses, assemblies=views)
+        self.mats = (matrices_loop if loop else matrices)(robot, poses, assemblies=views)
         self.views = views
         self.w2, self.Phi = _modes_batch(self.mats.M, self.mats.K)
         S = np.array([1.0, 1.0, 1.0, L, L, L])
@@ -202,10 +202,15 @@ def _change(G, om, i, j):
     return np.maximum(dG, df)
 
 
+#: a knot at least every this many rigid samples, however little the matrices change (the
+#: first knot grid of the earlier bisection: a slowly changing model is still refreshed)
+MAX_SPAN = 8
+
+
 def _greedy_knots(G, om, tol):
-    """Knots (sample indices, first and last included) such that every sample is within
-    ``tol`` of the knot whose segment (midpoint to midpoint) holds it, and neighbouring knots
-    are within ``tol`` of each other; ``bad`` the sample intervals (a, a + 1) whose ends are
+    """Knots (sample indices, first and last included, at most :data:`MAX_SPAN` samples
+    apart) such that every sample is within ``tol`` of the knot whose segment (midpoint to
+    midpoint) holds it, and neighbouring knots are within ``tol`` of each other; ``bad`` the sample intervals (a, a + 1) whose ends are
     already farther apart than ``tol`` (the grid is too coarse there)."""
     n = G.shape[0]
     knots, bad = [0], []
@@ -213,7 +218,7 @@ def _greedy_knots(G, om, tol):
     while k < n - 1:
         best = None
         j = k + 1
-        while j < n:
+        while j < n and j - k <= MAX_SPAN:
             cj = _change(G, om, k, j)[0]
             if cj > tol:
                 break
@@ -258,13 +263,15 @@ REFINE_LEVELS = 3
 
 def _choose_knots(robot, poses, tol, frozen, L):
     """(knots, their pose models, change, met) on the given rigid samples ``poses``, without
-    refining the grid (see :func:`_choose_knots_refined`)."""
+    refining the grid (the clearance KED's entry, :mod:`pkm_ked.clearance.ked`; see
+    :func:`_choose_knots_refined`)."""
     rm = SimpleNamespace(t=np.arange(len(poses), dtype=float), poses=list(poses), bodies={})
-    knots, pms, change, met, _ = _choose_knots_refined(robot, rm, None, tol, frozen, L, levels=0)
+    knots, pms, change, met, _ = _choose_knots_refined(robot, rm, None, tol, frozen, L, levels=0,
+                                                       loop=True)
     return knots, pms, change, met
 
 
-def _choose_knots_refined(robot, rm, motion_at, tol, frozen, L, levels=None):
+def _choose_knots_refined(robot, rm, motion_at, tol, frozen, L, levels=None, loop=False):
     """The knots (indices into the rigid samples), their pose models, the change measure
     between neighbours, whether the tolerance was met, and the rigid motion (refined: where
     two neighbouring samples differ by more than ``tol``, their midpoint is added, up to
@@ -272,9 +279,9 @@ def _choose_knots_refined(robot, rm, motion_at, tol, frozen, L, levels=None):
     motion at new times)."""
     levels = REFINE_LEVELS if levels is None else int(levels)
     if frozen or len(rm.poses) == 1:
-        sm = _Samples(robot, rm.poses[:1], L)
+        sm = _Samples(robot, rm.poses[:1], L, loop)
         return [0], [sm.model(0)], np.zeros(0), True, rm
-    sm = _Samples(robot, rm.poses, L)
+    sm = _Samples(robot, rm.poses, L, loop)
     G, om = sm.G, sm.omega6
     for level in range(levels + 1):
         knots, bad = _greedy_knots(G, om, tol)
@@ -283,7 +290,7 @@ def _choose_knots_refined(robot, rm, motion_at, tol, frozen, L, levels=None):
         t = np.asarray(rm.t)
         t_new = 0.5 * (t[bad] + t[np.asarray(bad) + 1])
         extra = motion_at(t_new)
-        sx = _Samples(robot, extra.poses, L)
+        sx = _Samples(robot, extra.poses, L, loop)
         order = np.argsort(np.concatenate([t, t_new]), kind="stable")
         rm = _merge_motion(SimpleNamespace(t=t, poses=rm.poses, bodies=rm.bodies),
                            SimpleNamespace(t=t_new, poses=extra.poses, bodies=extra.bodies))
@@ -425,10 +432,18 @@ class _ChainLoads:
         return W, fr.p + fr.R @ np.asarray(self.chain.tool.xyz, float) - p_ref
 
     def __call__(self, t):
-        """(W_load, W_total, r_tool) at every instant t."""
-        W_load, more = self.block(t)
-        W_tot, r_tool = more(np.arange(np.size(t)))
-        return W_load, W_tot, r_tool
+        """(W_load, W_total, r_tool) at every instant t: with ``load_dt`` > dt by cubic
+        splines through the chain evaluated every ``load_dt`` over t's span (the clearance
+        path's tabulation; :meth:`block` is the linear path's)."""
+        if self.load_dt > self.dt * (1 + 1e-9):
+            h = self.load_dt
+            lo, hi = max(t[0] - 2 * h, 0.0), min(t[-1] + 2 * h, self.t_end)
+            tc = np.linspace(lo, hi, max(int(np.ceil((hi - lo) / h)) + 1, 4))
+            Wc, rc = self._exact(tc)
+            W, r_tool = CubicSpline(tc, Wc, axis=0)(t), CubicSpline(tc, rc, axis=0)(t)
+        else:
+            W, r_tool = self._exact(t)
+        return W - self.rest(t), W, r_tool
 
     def block(self, t):
         """(W_load at every instant t, more(idx) -> (W_total, r_tool) at t[idx])."""
