@@ -38,6 +38,7 @@ class _LimbArrays:
 
     p_child: np.ndarray
     R_spring: np.ndarray
+    R_spring_rot: np.ndarray
     link_start: np.ndarray
     link_end: np.ndarray
     R_link: np.ndarray
@@ -69,6 +70,7 @@ class PoseArrays:
             nl = len(limb.links)
             limbs.append(_LimbArrays(
                 p_child=st(lambda j: j.p_base, "joints"), R_spring=st(lambda j: j.R_base_spring, "joints"),
+                R_spring_rot=st(lambda j: j.R_base_spring_rot, "joints"),
                 link_start=st(lambda l: l.p_base_start, "links").reshape(len(poses), nl, 3),
                 link_end=st(lambda l: l.p_base_end, "links").reshape(len(poses), nl, 3),
                 R_link=st(lambda l: l.R_base_link, "links").reshape(len(poses), nl, 3, 3),
@@ -122,6 +124,7 @@ class BatchAssembly:
             for n_, _ in enumerate(limb.joints):
                 jc = ref.joints[jn]
                 joints.append(replace(jc, p=a.limbs[k].p_child[i, n_], R_base_spring=a.limbs[k].R_spring[i, n_],
+                                      R_base_spring_rot=a.limbs[k].R_spring_rot[i, n_],
                                       G=self.G[jn][i], child=bodies[jc.child.key],
                                       parent=None if jc.parent is None else bodies[jc.parent.key]))
                 jn += 1
