@@ -18,7 +18,7 @@ source:
     reason: >-
       IDENTIFIED by pkm_ked.validation.identify.identify_sprint_z3 (mode com): fitted, together with platform.center_of_mass,
       to Table 2's eps_px = 363.67 um and xi_py = -3.0686e-4 rad at the home pose (p_z = 875 mm, theta
-      = psi = 0), on this file's branch. Exactly determined (2 parameters, 2 numbers): residuals 4.6e-17
+      = psi = 0), on this file's branch. Exactly determined (2 parameters, 2 numbers): residuals -1.8e-17
       m and 0.0e+00 rad; the +- is the effect of the printed digits only. These two numbers therefore
       do not count as reproduced. Supersedes the assumed section of robots/sprint_z3_massless_limbs.yaml.
   - path: platform.center_of_mass

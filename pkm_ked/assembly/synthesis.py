@@ -21,7 +21,7 @@ from .bodies import beam_link_matrices, beam_link_weight, rigid_body_mass, rigid
 from .dofs import Body, rigid_map
 from .joints import JointCoupling, couple
 
-__all__ = ["ConstraintLabel", "LimbSubstructure", "Assembly", "assemble", "assemble_limb"]
+__all__ = ["ConstraintLabel", "LimbSubstructure", "Assembly", "assemble", "assemble_limb", "check_pose"]
 
 _EYE3 = np.eye(3)
 
@@ -372,11 +372,9 @@ def _platform(robot, pose) -> tuple[Body, np.ndarray, np.ndarray]:
     return body, M, Fg
 
 
-def assemble(robot, pose, *, curvature_bc: bool = True) -> Assembly:
-    """Assemble ``robot`` at ``pose`` (a :class:`pkm_ked.model.pose.Pose`): global K, M, weight
-    loads, rigid constraints, dof map. ``curvature_bc``: impose kx = 0 on curvature-18 links
-    at joints that transmit no torque about the beam axis (see :mod:`pkm_ked.elements.beam`).
-    """
+def check_pose(robot, pose) -> None:
+    """SolverError unless ``pose`` is a Pose solved for ``robot``'s geometry, with a state for
+    every limb (TypeError-like guard errors for other objects)."""
     from ..guards import require_pose
 
     require_pose(pose)
@@ -386,16 +384,25 @@ def assemble(robot, pose, *, curvature_bc: bool = True) -> Assembly:
                           f"{pose.robot_name!r}, fingerprint {fp}; robot {robot.name!r}, "
                           f"{robot.geometry_fingerprint}): its loops do not close for this robot; "
                           "solve the pose with this robot: robot.pose(**coords)")
+    for limb in robot.limbs:
+        try:
+            pose.limb(limb.name)
+        except KeyError:
+            raise SolverError(f"the pose has no state for limb {limb.name!r}; was it solved for "
+                              f"robot {robot.name!r}?") from None
+
+
+def assemble(robot, pose, *, curvature_bc: bool = True) -> Assembly:
+    """Assemble ``robot`` at ``pose`` (a :class:`pkm_ked.model.pose.Pose`): global K, M, weight
+    loads, rigid constraints, dof map. ``curvature_bc``: impose kx = 0 on curvature-18 links
+    at joints that transmit no torque about the beam axis (see :mod:`pkm_ked.elements.beam`).
+    """
+    check_pose(robot, pose)
     platform, M_p, Fg_p = _platform(robot, pose)
     limbs = []
     dof = 6
     for limb in robot.limbs:
-        try:
-            ls = pose.limb(limb.name)
-        except KeyError:
-            raise SolverError(f"the pose has no state for limb {limb.name!r}; was it solved for "
-                              f"robot {robot.name!r}?") from None
-        sub = assemble_limb(robot, limb, ls, platform, dof, curvature_bc=curvature_bc)
+        sub = assemble_limb(robot, limb, pose.limb(limb.name), platform, dof, curvature_bc=curvature_bc)
         limbs.append(sub)
         dof += sub.n_dofs
     n = dof

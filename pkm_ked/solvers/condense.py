@@ -103,7 +103,18 @@ def _move(K_ref: np.ndarray, p_ref, point) -> np.ndarray:
 def cartesian_stiffness(robot, pose, point=None) -> np.ndarray:
     """Cartesian stiffness (6, 6) of the platform at its reference point, or at ``point``
     (base frame, m): [N/m, N/rad; N, N*m/rad] for (dx dy dz rx ry rz) of that point, base
-    frame. Raises SolverError for a mechanism."""
+    frame. Raises SolverError for a mechanism.
+
+    Computed by the batched core (:func:`pkm_ked.solvers.sweep.core.solve_poses`, a batch of
+    one: the limbs condensed onto the platform in their frames); where the core finds no
+    positive definite stiffness, the whole assembly is condensed instead, which names the
+    mechanism (or returns the semi-definite stiffness the core refused)."""
+    from .sweep.core import solve_poses
+
+    point = None if point is None else point3(point)
+    out = solve_poses(robot, [pose], ("stiffness",))
+    if out["status"][0] == 0:
+        return _move(out["stiffness"][0], pose.p_base_reference, point)
     asm = assemble(robot, pose)
     return _move(platform_stiffness(reduce(asm)), asm.p_ref, point)
 

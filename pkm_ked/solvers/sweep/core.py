@@ -41,12 +41,12 @@ from ...kinematics.telescopic import telescopic_joints
 from ...model.robot import DIRECTIONS
 from ...model.pose import JointState, LimbState, LinkState
 from ...tolerances import tolerances as _tol
-from .batch_kinematics import BatchPoses, hat_b, solve_batch
+from .batch_kinematics import BatchLimb, BatchPoses, hat_b, solve_batch
 from .batch_limbs import LimbCondensed, condense_limb, same_condensed
 from .limits import mark_joint_limits
 
-__all__ = ["SweepPlan", "LimbPlan", "make_plan", "solve_chunk", "STATUS", "OUTPUTS",
-           "reference_poses"]
+__all__ = ["SweepPlan", "LimbPlan", "make_plan", "solve_chunk", "solve_poses", "solve_posed", "poses_batch",
+           "STATUS", "OUTPUTS", "reference_poses"]
 
 STATUS = ("ok", "unreachable", "singular", "stroke", "joint_limit")
 OUTPUTS = ("displacement", "reactions", "stiffness", "frequencies")
@@ -397,14 +397,67 @@ def solve_chunk(plan: SweepPlan, ind: np.ndarray) -> dict:
 
     if fastcore.applicable(plan):
         return fastcore.solve_chunk_lanes(plan, ind)
-    robot = plan.robot
-    bp = solve_batch(robot, ind)
-    N = bp.n
+    bp = solve_batch(plan.robot, ind)
     status = np.where(bp.reached, 0, 1).astype(np.int8)
     status[(status == 0) & ~(bp.rcond >= _tol.singular_rcond)] = 2
     if bp.stroke is not None:
         status[(status == 0) & bp.stroke] = STATUS.index("stroke")
     limit_joint = mark_joint_limits(plan, bp, status, bp.messages, STATUS.index("joint_limit"))
+    return solve_posed(plan, bp, status, limit_joint)
+
+
+def poses_batch(robot, poses) -> BatchPoses:
+    """The :class:`.batch_kinematics.BatchPoses` of solved single poses (a list of
+    :class:`pkm_ked.pose.Pose`): the frames the core takes, on a leading axis of len(poses);
+    the loop-closure unknowns and joint variables, which the core does not use, are left out
+    (empty)."""
+    from ...assembly.synthesis import check_pose
+    from ...kinematics.chain import compile_robot
+
+    for pose in poses:
+        check_pose(robot, pose)
+    ps = robot.pose_spec
+    N = len(poses)
+    st = lambda f: np.array([f(p) for p in poses], float)  # noqa: E731
+    limbs = []
+    for limb in robot.limbs:
+        ls = [p.limb(limb.name) for p in poses]
+        jt = lambda f: np.array([[f(j) for j in s.joints] for s in ls], float)  # noqa: E731
+        lk = lambda f, n: (np.array([[f(k) for k in s.links] for s in ls], float)  # noqa: E731
+                           if limb.links else np.zeros((N, 0) + n))
+        p_child = jt(lambda j: j.p_base)
+        R_spring = jt(lambda j: j.R_base_spring)
+        limbs.append(BatchLimb(name=limb.name, p_parent=np.full_like(p_child, np.nan), p_child=p_child,
+                               R_parent=jt(lambda j: j.R_base_parent), R_child=jt(lambda j: j.R_base_child),
+                               R_mid=np.full_like(R_spring, np.nan), R_spring=R_spring,
+                               R_spring_rot=jt(lambda j: j.R_base_spring_rot), q=np.zeros((N, 0)),
+                               link_start=lk(lambda k: k.p_base_start, (3,)), link_end=lk(lambda k: k.p_base_end, (3,)),
+                               R_link=lk(lambda k: k.R_base_link, (3, 3)),
+                               R_limb=np.array([s.R_base_limb for s in ls], float)))
+    return BatchPoses(spec=compile_robot(robot), ind=st(lambda p: [p.coords[c.name] for c in ps.independent]),
+                      coords=st(lambda p: [p.coords[n] for n in ps.names]), x=np.zeros((N, 0)),
+                      p_platform=st(lambda p: p.p_base_platform), R_platform=st(lambda p: p.R_base_platform),
+                      p_ref=st(lambda p: p.p_base_reference), reached=np.ones(N, bool),
+                      residual=np.array([p.closure_residual for p in poses], float), rcond=np.ones(N),
+                      limbs=limbs, messages={})
+
+
+def solve_poses(robot, poses, outputs=OUTPUTS, n_modes: int = 6) -> dict:
+    """The core's outputs (see :func:`solve_chunk`) at solved poses (a list of
+    :class:`pkm_ked.pose.Pose`): the single-pose API's road into the batched core. The poses
+    were checked by their solve (reach, limits, stroke); status 2 marks a pose whose
+    structure the core cannot solve (a mechanism, a condensation that fails)."""
+    plan = make_plan(robot, outputs, n_modes)
+    plan.check_limits = False
+    bp = poses_batch(robot, poses)
+    return solve_posed(plan, bp, np.zeros(bp.n, np.int8), np.full(bp.n, -1, np.int16))
+
+
+def solve_posed(plan: SweepPlan, bp: BatchPoses, status: np.ndarray, limit_joint: np.ndarray) -> dict:
+    """The statics, stiffness, reactions and frequencies of the poses ``bp`` whose ``status``
+    (N,) is 0 (updated in place where a pose turns out singular); see :func:`solve_chunk`."""
+    robot = plan.robot
+    N = bp.n
     ok = status == 0
     if not ok.any():  # nothing to assemble (and no condensation to take shapes from)
         return _nothing_solved(plan, bp, status, limit_joint)
