@@ -14,7 +14,6 @@ on a dask cluster (``scheduler``) (:mod:`.executors`), with identical results.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 
 import numpy as np
@@ -111,27 +110,6 @@ def _real_values(v, what: str) -> np.ndarray:
     if raw.dtype.kind not in "iuf":
         raise ModelError(f"{what} must be real numbers (SI: m, rad)", path=what, got=repr(v)[:80])
     return raw.astype(float)
-
-
-def _chunks(ind: np.ndarray, grid: dict, chunk_size: int) -> list:
-    row = int(list(grid.values())[-1].size) if grid else 1
-    per = max(row, (max(1, int(chunk_size)) // row) * row)
-    return [ind[k:k + per] for k in range(0, ind.shape[0], per)]
-
-
-def _merge(results: list) -> dict:
-    out = {}
-    for key in results[0]:
-        if key == "message":
-            msgs, off = {}, 0
-            for r in results:
-                for i, m in r["message"].items():
-                    msgs[off + i] = m
-                off += len(r["status"])
-            out[key] = msgs
-        else:
-            out[key] = np.concatenate([r[key] for r in results], axis=0)
-    return out
 
 
 def sweep_arrays(robot, ind: np.ndarray, *, outputs=("displacement", "reactions", "stiffness", "frequencies"),
@@ -243,5 +221,3 @@ def sweep(robot, grid: Mapping, fixed: Mapping | None = None, *,
                           f"processes ({workers})" if workers and int(workers) > 1 else "in-process")}
     return build_dataset(robot, grid, full_fixed, arrays, n_modes=n_modes, attrs=attrs)
 
-
-del math

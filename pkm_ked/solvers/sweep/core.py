@@ -105,13 +105,6 @@ def reference_poses(robot, n: int = 3):
     return out
 
 
-def _condense_at(robot, pose, limb_index: int, modes: bool = True) -> LimbCondensed:
-    asm = assemble(robot, pose)
-    sub = asm.limbs[limb_index]
-    ls = pose.limb(sub.name)
-    return condense_limb(sub, asm.p_ref, ls.R_base_limb, sub.joints[-1].p, modes=modes)
-
-
 def make_plan(robot, outputs=OUTPUTS, n_modes: int = 6, *, modal: str = "full",
               cb_modes: int | None = None, invariance: str = "auto") -> SweepPlan:
     """Decide per limb between the condense-once and the per-pose path (see the module doc).

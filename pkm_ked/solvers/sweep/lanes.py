@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["const", "mul", "add", "sub", "neg", "dot", "mm", "mv", "mtv", "mtm", "cross",
+__all__ = ["const", "mul", "add", "sub", "neg", "dot", "mm", "mv", "mtv", "cross",
            "lanes_of", "stack_mat", "stack_vec", "ge_plan", "ge_solve", "ge_inverse"]
 
 _SNAP = 1e-15
@@ -105,12 +105,6 @@ def mm(A, B):
     n, m = len(A), len(B[0])
     Bt = [[B[k][j] for k in range(len(B))] for j in range(m)]
     return [[dot(A[i], Bt[j]) for j in range(m)] for i in range(n)]
-
-
-def mtm(A, B):
-    """A^T B."""
-    At = [[A[k][i] for k in range(len(A))] for i in range(len(A[0]))]
-    return mm(At, B)
 
 
 def mv(A, v):

@@ -22,7 +22,6 @@ def solve_chunk_loop(plan, ind: np.ndarray) -> dict:
     from .core import STATUS
     from ..modal import modes_of
     from ..static import load_vector, solve_load
-    from .core import STATUS
 
     robot = plan.robot
     names = [c.name for c in robot.pose_spec.independent]
