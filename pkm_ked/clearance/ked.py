@@ -595,16 +595,8 @@ def simulate_clearance(robot, trajectory, t_end, dt, *, clearance=True, clearanc
     nb = contacts.n_b
 
     # rigid motion, knots and loads: the clearance-free KED's own machinery
-    h_r = min(t_end / 16, 2.0) if rigid_dt is None else ked._positive_time("rigid_dt", rigid_dt)
-    n_r = max(int(np.ceil(t_end / h_r - 1e-9)), 3)
-    t_r = np.linspace(0.0, t_end, n_r + 1)
-    if motion is None:
-        from ..trajectory import rigid_motion
-
-        rm = rigid_motion(robot, trajectory, t_r, check_range=check_range)
-    else:
-        rm = motion(t_r)
-    L = float(max(np.linalg.norm(np.asarray(limb.mount.xyz)) for limb in robot.limbs) or 1.0)
+    _, t_r, motion_at, L = ked._rigid_grid(robot, trajectory, t_end, rigid_dt, motion, check_range)
+    rm = motion_at(t_r)
     k_idx, pms, change, met = ked._choose_knots(robot, rm.poses, knot_tol, frozen, L)
     keys = [b.key for b in pms[0].asm.bodies]
     feats = CubicSpline(t_r, ked._feature_series(rm, keys), axis=0)

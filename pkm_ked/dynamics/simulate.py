@@ -261,6 +261,29 @@ def _merge_motion(a, b):
 REFINE_LEVELS = 3
 
 
+def _rigid_grid(robot, trajectory, t_end, rigid_dt, motion, check_range):
+    """The rigid-motion step ``h_r`` (s; ``rigid_dt``, default t_end/16 capped at 2 s), its
+    grid ``t_r`` (at least 3 intervals), the sampler ``motion_at(t)`` (the file's joint limits checked
+    at every sample when ``check_range``) and the length ``L`` (m) that scales the knot change."""
+    h_r = min(t_end / 16, 2.0) if rigid_dt is None else _positive_time("rigid_dt", rigid_dt)
+    n_r = max(int(np.ceil(t_end / h_r - 1e-9)), 3)
+    t_r = np.linspace(0.0, t_end, n_r + 1)
+
+    def motion_at(t):
+        if motion is None:
+            from ..trajectory import rigid_motion
+
+            m = rigid_motion(robot, trajectory, t, check_range=check_range)
+        else:
+            m = motion(t)
+        if check_range:
+            _check_limits(robot, t, m.poses)
+        return m
+
+    L = float(max(np.linalg.norm(np.asarray(limb.mount.xyz)) for limb in robot.limbs) or 1.0)
+    return h_r, t_r, motion_at, L
+
+
 def _choose_knots(robot, poses, tol, frozen, L):
     """(knots, their pose models, change, met) on the given rigid samples ``poses``, without
     refining the grid (the clearance KED's entry, :mod:`pkm_ked.clearance.ked`; see
@@ -774,23 +797,10 @@ def simulate(robot, trajectory, t_end, dt, *, damping="file", method: str = "new
     damp = _damping(robot, damping)
 
     # rigid motion on the sampling grid (poses, body motion), knots, the knot models
-    h_r = min(t_end / 16, 2.0) if rigid_dt is None else _positive_time("rigid_dt", rigid_dt)
-    n_r = max(int(np.ceil(t_end / h_r - 1e-9)), 3)
-    t_r = np.linspace(0.0, t_end, n_r + 1)
-    def motion_at(t):
-        if motion is None:
-            from ..trajectory import rigid_motion
-
-            m = rigid_motion(robot, trajectory, t, check_range=check_range)
-        else:
-            m = motion(t)
-        if check_range:
-            _check_limits(robot, t, m.poses)
-        return m
+    h_r, t_r, motion_at, L = _rigid_grid(robot, trajectory, t_end, rigid_dt, motion, check_range)
     rm = motion_at(t_r)
     if not hasattr(rm, "t"):
         rm = SimpleNamespace(t=t_r, poses=rm.poses, bodies=rm.bodies)
-    L = float(max(np.linalg.norm(np.asarray(limb.mount.xyz)) for limb in robot.limbs) or 1.0)
     k_idx, pms, change, met, rm = _choose_knots_refined(robot, rm, motion_at, knot_tol, frozen, L)
     t_r = np.asarray(rm.t, dtype=float)
     knots = Knots(t=t_r[k_idx], change=change, tol=float(knot_tol), met=bool(met))
