@@ -50,3 +50,31 @@ def test_bad_load_point_is_a_typed_error(z3, point):
         pk.solve_static(z3, pose, gravity=False, wrench=[0, 0, -500, 0, 0, 0], point=point)
     with pytest.raises(SolverError, match="point must be 3 finite coordinates"):
         pk.cartesian_stiffness(z3, pose, point=point)
+
+
+def test_pose_coordinates_are_read_only_and_pickle():
+    """A pose is immutable: its coordinate mappings refuse assignment (a changed value would
+    no longer match the pose's frames) yet stay dicts for readers and survive pickling."""
+    import copy
+    import json
+    import pickle
+
+    import pkm_ked as pk
+    from pkm_ked.model.pose import Coordinates
+
+    robot = pk.load_robot(ROOT / "robots" / "sprint_z3.yaml")
+    pose = robot.pose()
+    for mapping in (pose.coords, pose.independent):
+        assert isinstance(mapping, Coordinates) and isinstance(mapping, dict)
+        key = next(iter(mapping))
+        with pytest.raises(TypeError, match="read-only"):
+            mapping[key] = 0.0
+        with pytest.raises(TypeError):
+            mapping.update({key: 0.0})
+        with pytest.raises(TypeError):
+            del mapping[key]
+    back = pickle.loads(pickle.dumps(pose))
+    assert back.coords == pose.coords and isinstance(back.coords, Coordinates)
+    assert copy.deepcopy(pose).independent == pose.independent
+    assert json.loads(json.dumps(pose.coords)) == pose.coords
+    assert robot.pose(**pose.independent).coords == pose.coords

@@ -10,15 +10,35 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["JointState", "LinkState", "LimbState", "Pose"]
+__all__ = ["JointState", "LinkState", "LimbState", "Pose", "Coordinates"]
+
+
+class Coordinates(dict):
+    """A read-only name -> value mapping (a pose's coordinates, SI). A ``dict`` for every
+    reader (``json``, ``**coords``, ``==``), but assignment raises TypeError: a pose is
+    immutable, and a coordinate changed in place would no longer match its frames. Pickles
+    and copies as a new read-only mapping."""
+
+    def _read_only(self, *args, **kwargs):
+        raise TypeError("a pose's coordinates are read-only; solve another pose with "
+                        "robot.pose(**coords)")
+
+    __setitem__ = __delitem__ = __ior__ = _read_only
+    clear = pop = popitem = setdefault = update = _read_only
+
+    def __reduce__(self):
+        return (type(self), (dict(self),))
 
 
 def _freeze(obj) -> None:
-    """Make the array fields of a state object read-only (a pose is immutable: an array
-    changed in place would silently change every result computed from it later)."""
+    """Make the array fields of a state object read-only and its dict fields
+    :class:`Coordinates` (a pose is immutable: a value changed in place would silently change
+    every result computed from it later)."""
     for name, value in vars(obj).items():
         if isinstance(value, np.ndarray):
             value.setflags(write=False)
+        elif type(value) is dict:
+            object.__setattr__(obj, name, Coordinates(value))
 
 
 @dataclass(frozen=True)
