@@ -197,6 +197,34 @@ def test_fast_path_equals_plain_loop(method, n_steps):
     assert np.max(np.abs(fast - ref)) <= 1e-9 * np.max(np.abs(ref))
 
 
+@pytest.mark.parametrize("method", ["newmark", "gen-alpha"])
+@pytest.mark.parametrize("compiled", [True, False])
+def test_run_kept_equals_run_at_the_kept_instants(method, compiled, monkeypatch):
+    """ModalPropagator.run_kept (the compiled step loop, or without numba through run) keeps
+    the states of run at instants first, first + stride, ... and returns the last state."""
+    import pkm_ked.dynamics.modal as modal
+
+    if compiled and not modal._JIT:
+        pytest.skip("numba not available")
+    monkeypatch.setattr(modal, "_JIT", compiled)
+    rng, M, K = _random_system(5)
+    mb = modal_basis(M, K, rayleigh=(0.5, 1e-4))
+    par = newmark_parameters() if method == "newmark" else gen_alpha_parameters(0.6)
+    prop = ModalPropagator(mb.omega, mb.zeta, 1e-3, par)
+    L = 2_345
+    f = rng.normal(size=(mb.omega.size, L + 1))
+    x0 = rng.normal(size=(mb.omega.size, 3))
+    q, qd, qdd = prop.run(x0, f)
+    for first, stride in ((1, 1), (3, 10), (7, 7), (L, 5), (L + 1, 3)):
+        kept, last = prop.run_kept(x0, np.ascontiguousarray(f.T), first, stride)
+        j = np.arange(first, L + 1, stride) - 1
+        assert kept.shape == (j.size, 3, mb.omega.size)
+        for c, ref in enumerate((q, qd, qdd)):
+            scale = np.max(np.abs(ref))
+            assert np.max(np.abs(kept[:, c].T - ref[:, j]), initial=0.0) <= 1e-12 * scale
+            assert np.max(np.abs(last[:, c] - ref[:, -1])) <= 1e-12 * scale
+
+
 def test_truncated_modes_with_static_correction_keep_the_static_response():
     _, M, K = _random_system(8, seed=3)
     full = modal_basis(M, K)

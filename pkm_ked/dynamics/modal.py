@@ -35,6 +35,7 @@ try:  # the compiled kernel behind lfilter, without its per-call argument checks
 except ImportError:  # pragma: no cover - another scipy layout: the public function
     _linear_filter = None
 
+from ..clearance.jit import ENABLED as _JIT, jit as _jit
 from ..errors import ModelError, SolverError
 from .integrators import StepParameters
 
@@ -131,6 +132,10 @@ class ModalPropagator:
     def __init__(self, omega, zeta, dt: float, par: StepParameters):
         A, b0, b1 = step_matrices(omega, zeta, dt, par)
         self.A, self.b0 = A, b0
+        # the step's coefficients component-major, A (9, m), b0 and b1 (3, m), for the
+        # compiled loop (over the modes innermost: vectorized, the loads read in time order)
+        self._coef = (np.ascontiguousarray(A.reshape(-1, 9).T), np.ascontiguousarray(b0.T),
+                      np.ascontiguousarray(b1.T))
         I = np.eye(3)
         p1 = -np.trace(A, axis1=1, axis2=2)
         A2 = A @ A
@@ -161,3 +166,49 @@ class ModalPropagator:
                 else:  # pragma: no cover
                     out[c, i], _ = lfilter(self.num[i, c], d, s[i], zi=zi[i, c])
         return out[0], out[1], out[2]
+
+    def run_kept(self, x0: np.ndarray, f: np.ndarray, first: int, stride: int):
+        """The same recurrence, keeping only some instants: ``x0`` (m, 3) as in :meth:`run`,
+        ``f`` (L + 1, m) the modal loads time-major; returns the states (n_keep, 3, m) at
+        the instants first, first + stride, ... <= L (1 the block's second instant) and
+        the last state (m, 3). Compiled (numba), the plain step x_{n+1} = A x_n + b0 f_n +
+        b1 f_{n+1} of every mode at once, step by step (nothing of length L but the loads
+        is formed); without numba through :meth:`run`."""
+        L = f.shape[0] - 1
+        first, stride = int(first), int(stride)
+        n_keep = max((L - first) // stride + 1, 0) if first <= L else 0
+        if not _JIT:
+            q, qd, qdd = self.run(x0, np.ascontiguousarray(f.T))
+            j = first - 1 + stride * np.arange(n_keep)
+            kept = np.stack([q[:, j], qd[:, j], qdd[:, j]], axis=0).transpose(2, 0, 1)
+            return kept, np.stack([q[:, -1], qd[:, -1], qdd[:, -1]], axis=1)
+        kept = np.empty((n_keep, 3, f.shape[1]))
+        x = np.ascontiguousarray(np.asarray(x0, dtype=float).T)  # (3, m), advanced in place
+        _steps(*self._coef, x, np.ascontiguousarray(f, dtype=float), first,
+               stride, kept)
+        return kept, np.ascontiguousarray(x.T)
+
+
+@_jit("void(float64[:, ::1], float64[:, ::1], float64[:, ::1], float64[:, ::1], "
+      "float64[:, ::1], int64, int64, float64[:, :, ::1])")
+def _steps(A, b0, b1, x, f, first, stride, kept):
+    """x_{n+1} = A x_n + b0 f_n + b1 f_{n+1} per mode (A (9, m) row-major 3x3 per mode, b0,
+    b1 (3, m), x (3, m) in place, f (L + 1, m)); states at steps first, first + stride, ...
+    into ``kept`` (n_keep, 3, m)."""
+    m = x.shape[1]
+    L = f.shape[0] - 1
+    k = 0
+    nxt = first
+    for s in range(1, L + 1):
+        for i in range(m):
+            u, v, a = x[0, i], x[1, i], x[2, i]
+            fp, fn = f[s - 1, i], f[s, i]
+            x[0, i] = A[0, i] * u + A[1, i] * v + A[2, i] * a + b0[0, i] * fp + b1[0, i] * fn
+            x[1, i] = A[3, i] * u + A[4, i] * v + A[5, i] * a + b0[1, i] * fp + b1[1, i] * fn
+            x[2, i] = A[6, i] * u + A[7, i] * v + A[8, i] * a + b0[2, i] * fp + b1[2, i] * fn
+        if s == nxt:
+            for c in range(3):
+                for i in range(m):
+                    kept[k, c, i] = x[c, i]
+            k += 1
+            nxt += stride

@@ -151,10 +151,11 @@ class _KnotModel:
         self.prop = ModalPropagator(self.omega, self.zeta, dt, par)
 
     def loads(self, w, t):
-        """Modal loads (m, L): weights + wrench w (L, 6) at the reference point - inertia of
-        the rigid motion at times t (L,)."""
-        f = self.W @ w.T + self.rigid(t).T
-        f += self.g[:, None]
+        """Modal loads (L, m), time-major: weights + wrench w (L, 6) at the reference point -
+        inertia of the rigid motion at times t (L,)."""
+        f = self.rigid(t)
+        f += w @ self.W.T
+        f += self.g
         return f
 
 
@@ -360,21 +361,29 @@ def _features_G(asm, p_O):
     """G (n_full, 12 * n_bodies): rigid-dof accelerations from the per-body features
     [a_O (3), alpha (3), S (6) = sym(omega omega^T - |omega|^2 I) as xx yy zz xy xz yz], with r
     the node positions relative to each body's origin ``p_O[key]`` at this pose."""
-    from ..rotations import hat
-
     G = np.zeros((asm.n_dofs, 12 * len(asm.bodies)))
+    # every node of every body at once: its translation dof rows t (N, 3), rotation dof rows
+    # rr (N, 3), its body's first feature column c (N,), r (N, 3)
+    t, rr, c, r = [], [], [], []
     for ib, b in enumerate(asm.bodies):
-        c = 12 * ib
-        for i in range(b.n_nodes):
-            d = b.node_dof(i)
-            r = b.nodes[i] - p_O[b.key]
-            G[d[:3], c:c + 3] = np.eye(3)
-            G[d[:3], c + 3:c + 6] = -hat(r)
-            rx, ry, rz = r
-            G[d[:3], c + 6:c + 12] = np.array([[rx, 0, 0, ry, rz, 0],
-                                               [0, ry, 0, rx, 0, rz],
-                                               [0, 0, rz, 0, rx, ry]])
-            G[d[3:6], c + 3:c + 6] = np.eye(3)
+        first = b.first_dof + b.node_dofs * np.arange(b.n_nodes)
+        t.append(first[:, None] + np.arange(3))
+        rr.append(first[:, None] + np.arange(3, 6))
+        c.append(np.full(b.n_nodes, 12 * ib))
+        r.append(np.asarray(b.nodes, dtype=float) - np.asarray(p_O[b.key], dtype=float))
+    t, rr, c, r = np.concatenate(t), np.concatenate(rr), np.concatenate(c), np.concatenate(r)
+    rx, ry, rz = r[:, 0], r[:, 1], r[:, 2]
+    for k in range(3):  # a_O: identity on the translations; alpha: identity on the rotations
+        G[t[:, k], c + k] = 1.0
+        G[rr[:, k], c + 3 + k] = 1.0
+    # alpha x r = -hat(r) alpha on the translations
+    G[t[:, 0], c + 4], G[t[:, 0], c + 5] = rz, -ry
+    G[t[:, 1], c + 3], G[t[:, 1], c + 5] = -rz, rx
+    G[t[:, 2], c + 3], G[t[:, 2], c + 4] = ry, -rx
+    # (omega omega^T - |omega|^2 I) r from the six entries xx yy zz xy xz yz
+    G[t[:, 0], c + 6], G[t[:, 0], c + 9], G[t[:, 0], c + 10] = rx, ry, rz
+    G[t[:, 1], c + 7], G[t[:, 1], c + 9], G[t[:, 1], c + 11] = ry, rx, rz
+    G[t[:, 2], c + 8], G[t[:, 2], c + 10], G[t[:, 2], c + 11] = rz, rx, ry
     return G
 
 
@@ -437,6 +446,10 @@ class _ChainLoads:
         rest = rest_payload_wrench(robot, body)
         rest[:, 3:] += np.cross(mount.p - self._p_ref(body), rest[:, :3])
         self.rest = CubicSpline(t_r, rest, axis=0)
+        # the load_dt grid: nodes k load_dt, k = 0..K, and t_end when it is off the grid
+        self._K = K = int(np.floor(self.t_end / load_dt + 1e-9))
+        self._n_nodes = K + 1 + int(self.t_end - K * load_dt > 1e-9 * load_dt)
+        self._chunks = {}
 
     def _p_ref(self, pm):
         return np.asarray(pm.p_O) + np.asarray(pm.R) @ self.r_ref
@@ -468,19 +481,38 @@ class _ChainLoads:
             W, r_tool = self._exact(t)
         return W - self.rest(t), W, r_tool
 
+    def _nodes(self, k0, k1):
+        """Times (s), W_load and r_tool at the nodes k0..k1 of the ``load_dt`` grid (k h,
+        and t_end last when it is off the grid), evaluated :data:`LOAD_CHUNK` nodes at a
+        time (one call of the vectorized chain per chunk, not per block) and kept while
+        the blocks, which run forward in time, still need them."""
+        C = LOAD_CHUNK
+        for c in [c for c in self._chunks if c < k0 // C]:
+            del self._chunks[c]
+        parts = []
+        for c in range(k0 // C, k1 // C + 1):
+            if c not in self._chunks:
+                a, b = c * C, min((c + 1) * C, self._n_nodes) - 1
+                tc = np.arange(a, min(b, self._K) + 1) * self.load_dt
+                if b > self._K:  # t_end, off the grid
+                    tc = np.append(tc, self.t_end)
+                Wc, rc = self._exact(tc)
+                self._chunks[c] = (tc, Wc - self.rest(tc), rc)
+            parts.append(self._chunks[c])
+        lo = k0 - (k0 // C) * C
+        return tuple(np.concatenate([p[i] for p in parts])[lo:lo + k1 - k0 + 1] for i in range(3))
+
     def block(self, t):
         """(W_load at every instant t, more(idx) -> (W_total, r_tool) at t[idx])."""
-        h = self.load_dt
-        K = int(np.floor(self.t_end / h + 1e-9))
+        h, K = self.load_dt, self._K
         if h > self.dt * (1 + 1e-9) and K + 1 >= LOAD_POINTS:
             k0 = max(int(np.floor(t[0] / h)) - LOAD_POINTS // 2, 0)
             k1 = min(int(np.floor(t[-1] / h)) + LOAD_POINTS // 2 + 1, K)
-            tc = np.arange(k0, k1 + 1) * h
-            if k1 == K and self.t_end - K * h > 1e-9 * h:
-                tc = np.append(tc, self.t_end)
-            Wc, rc = self._exact(tc)
+            if k1 == K:
+                k1 = self._n_nodes - 1
+            tc, Wc_load, rc = self._nodes(k0, k1)
             j0, wts = _lagrange(tc, t, LOAD_POINTS)
-            W_load = _interp(Wc - self.rest(tc), j0, wts)
+            W_load = _interp(Wc_load, j0, wts)
 
             def more(idx):
                 return (W_load[idx] + self.rest(t[idx]), _interp(rc, j0[idx], wts[idx]))
@@ -495,6 +527,8 @@ class _ChainLoads:
 
 #: nodes of the Lagrange interpolation of the serial chain's wrench (load_dt > dt)
 LOAD_POINTS = 6
+#: nodes of the ``load_dt`` grid per evaluation of the serial chain (memory: 9 floats each)
+LOAD_CHUNK = 16_384
 
 
 def _lagrange(x, t, n):
@@ -672,40 +706,45 @@ class _Reactions:
 
         asm = pm.asm
         n = asm.n_dofs
-        Cc = asm.C.toarray()
-        S = np.linalg.solve(Cc @ Cc.T, Cc) if Cc.shape[0] else np.zeros((0, n))
-        rows_u, rows_l = [], []
-        for j in asm.joints:
-            T = j.T()
-            Ru = np.zeros((6, n))
-            Ru[:, j.cols] = -T @ (np.where(j.spring_mask, j.stiffness, 0.0)[:, None] * j.G)
-            Rl = np.zeros((6, Cc.shape[0]))
-            rig = np.flatnonzero(j.constraint_rows >= 0)
-            Rl[:, j.constraint_rows[rig]] = -T[:, rig]
-            rows_u.append(Ru)
-            rows_l.append(Rl)
-        Ru, Rl = np.vstack(rows_u), np.vstack(rows_l)
-        RS = Rl @ S  # (6J, n)
+        Cc = sp.csr_matrix(asm.C)
+        Cd = Cc.toarray()
         K, M = sp.csr_matrix(asm.K), sp.csr_matrix(asm.M)
         Psi = km.Psi
-        KPsi, MPsi = np.asarray(K @ Psi), np.asarray(M @ Psi)
-        if damp is not None and damp[0] == "rayleigh":
-            DPsi = damp[1][0] * MPsi + damp[1][1] * KPsi
-        else:
-            DPsi = MPsi * (2.0 * km.zeta * km.omega)[None, :]
-        self.Aq = Ru @ Psi - RS @ KPsi
-        self.Aqd = -RS @ DPsi
-        self.Aqdd = -RS @ MPsi
-        B = np.zeros((n, 6))
-        B[:6] = np.eye(6)
         # static reaction map under F_ext: u_s = Z K_r^-1 Z^T F_ext, applied to the only two
         # external loads it meets (the weights and a wrench at the reference point)
-        Fg = asm.F_gravity
-        FB = np.column_stack([Fg, B])  # (n, 7)
-        QsFB = (Ru - RS @ K) @ (pm.Z @ np.linalg.solve(pm.K, pm.Z.T @ FB)) + RS @ FB
-        self.r0, self.r0_s = RS @ Fg, QsFB[:, 0]
-        self.Aw, self.Aw_s = RS @ B, QsFB[:, 1:]
-        self.Aphi = -RS @ (M @ feats_G)
+        FB = np.zeros((n, 7))
+        FB[:, 0], FB[:6, 1:] = asm.F_gravity, np.eye(6)
+        Ys = pm.Z @ np.linalg.solve(pm.K, pm.Z.T @ FB)  # (n, 7)
+        # every force field the multipliers lambda = (C C^T)^-1 C r meet, projected on the
+        # constraints before the solve (C is sparse): Lam (m, ...) per field
+        nm = Psi.shape[1]
+        Y = np.hstack([np.asarray(K @ Psi), np.asarray(M @ Psi), np.asarray(K @ Ys), FB,
+                       np.asarray(M @ feats_G)])
+        Lam = np.linalg.solve(Cd @ Cd.T, np.asarray(Cc @ Y)) if Cd.shape[0] else None
+        # per joint, parent on child: its springs' share Ru (nonzero on its cols only) and the
+        # multipliers of its rigid directions
+        Ru = np.zeros((6 * len(asm.joints), n))
+        RY = np.zeros((Ru.shape[0], Y.shape[1]))
+        for k, j in enumerate(asm.joints):
+            T = j.T()
+            Ru[6 * k:6 * k + 6, j.cols] = -T @ (np.where(j.spring_mask, j.stiffness, 0.0)[:, None]
+                                                * j.G)
+            rig = np.flatnonzero(j.constraint_rows >= 0)
+            if rig.size:
+                RY[6 * k:6 * k + 6] = -T[:, rig] @ Lam[j.constraint_rows[rig]]
+        RKPsi, RMPsi = RY[:, :nm], RY[:, nm:2 * nm]
+        RKYs, RFB, RMG = RY[:, 2 * nm:2 * nm + 7], RY[:, 2 * nm + 7:2 * nm + 14], RY[:, 2 * nm + 14:]
+        if damp is not None and damp[0] == "rayleigh":
+            RDPsi = damp[1][0] * RMPsi + damp[1][1] * RKPsi
+        else:
+            RDPsi = RMPsi * (2.0 * km.zeta * km.omega)[None, :]
+        self.Aq = Ru @ Psi - RKPsi
+        self.Aqd = -RDPsi
+        self.Aqdd = -RMPsi
+        QsFB = Ru @ Ys - RKYs + RFB
+        self.r0, self.r0_s = RFB[:, 0].copy(), QsFB[:, 0]
+        self.Aw, self.Aw_s = RFB[:, 1:].copy(), QsFB[:, 1:]
+        self.Aphi = -RMG
 
     def __call__(self, q, qd, qdd, w, phi):
         """Total and dynamic reactions (L, J, 6) at L instants."""
@@ -852,17 +891,15 @@ def simulate(robot, trajectory, t_end, dt, *, damping="file", method: str = "new
     def loads(model, s0, s1):
         t = np.arange(s0, s1 + 1) * dt
         w, more = chain_loads.block(t)
-        return model.loads(w, t), dict(w=w, more=more, off=0, t=t), t
+        return model.loads(w, t), dict(w=w, more=more, t=t)
 
-    def save(model, q, qd, qdd, ld, t, ks):
-        """Keep the instants ks (step numbers) that are multiples of the stride; ``ld`` the
-        loads' pieces at the same instants."""
-        keep = np.flatnonzero(ks % stride == 0)
-        if keep.size == 0:
+    def save(model, qk, qdk, qddk, ld, idx):
+        """Save the instants ``idx`` (indices into the block ``ld``: its times, wrench and
+        ``more``) with the modal states qk, qdk, qddk (m, len(idx)) there."""
+        if idx.size == 0:
             return
         vals = {}
-        qk = q[:, keep]
-        w_tot, r_tool = ld["more"](keep + ld["off"])
+        w_tot, r_tool = ld["more"](idx)
         u6 = (model.Psi[:6] @ qk).T
         if "platform" in outputs:
             vals["platform_translation"], vals["platform_rotation"] = u6[:, :3], u6[:, 3:]
@@ -872,17 +909,11 @@ def simulate(robot, trajectory, t_end, dt, *, damping="file", method: str = "new
             w = w_tot
             vals["wrench_force"], vals["wrench_moment"] = w[:, :3], w[:, 3:]
         if model.reactions is not None:
-            tot, dyn = model.reactions(qk, qd[:, keep], qdd[:, keep], ld["w"][keep],
-                                       feats(ld["t"][keep]))
+            tot, dyn = model.reactions(qk, qdk, qddk, ld["w"][idx], feats(ld["t"][idx]))
             vals["reaction_force"], vals["reaction_moment"] = tot[..., :3], tot[..., 3:]
             vals["reaction_force_dynamic"], vals["reaction_moment_dynamic"] = (dyn[..., :3],
                                                                                dyn[..., 3:])
-        writer.add(t[keep], vals)
-
-    def rows(ld, sl):
-        """The loads' pieces from instant ``sl.start`` of the block on."""
-        k = sl.start or 0
-        return dict(w=ld["w"][sl], t=ld["t"][sl], more=ld["more"], off=ld["off"] + k)
+        writer.add(ld["t"][idx], vals)
 
     x = None
     prev = None
@@ -896,27 +927,27 @@ def simulate(robot, trajectory, t_end, dt, *, damping="file", method: str = "new
         s0 = s_a
         while s0 < s_b:
             s1 = min(s0 + BLOCK, s_b)
-            f, w, t = loads(model, s0, s1)
+            f, ld = loads(model, s0, s1)  # f (L + 1, m) at steps s0..s1
             if x is None:  # the initial state, saved as the first instant
-                q0 = f[:, 0] / model.omega**2 if initial == "static" else np.zeros(f.shape[0])
-                x = np.stack([q0, np.zeros_like(q0), f[:, 0] - model.omega**2 * q0], axis=1)
-                save(model, q0[:, None], x[:, 1:2], x[:, 2:3], rows(w, slice(0, 1)), t[:1],
-                     np.array([0]))
+                q0 = f[0] / model.omega**2 if initial == "static" else np.zeros(f.shape[1])
+                x = np.stack([q0, np.zeros_like(q0), f[0] - model.omega**2 * q0], axis=1)
+                save(model, x[:, :1], x[:, 1:2], x[:, 2:3], ld, np.array([0]))
             elif model is not prev:  # a knot: carry the state over to the new modes
                 # the quasi-static part is the new model's own (K_new^-1 F); the dynamic
                 # remainder and the velocity are projected (M-orthogonally) as fields
                 f_old = prev_f_end
                 r_full = prev.Psi @ (x[:, 0] - f_old / prev.omega**2)
                 v_full = prev.Psi @ x[:, 1]
-                q = f[:, 0] / model.omega**2 + model.PhiT_inertia @ r_full
+                q = f[0] / model.omega**2 + model.PhiT_inertia @ r_full
                 qd = model.PhiT_inertia @ v_full
-                x = np.stack([q, qd, f[:, 0] - 2 * model.zeta * model.omega * qd
+                x = np.stack([q, qd, f[0] - 2 * model.zeta * model.omega * qd
                               - model.omega**2 * q], axis=1)
             prev = model
-            q, qd, qdd = model.prop.run(x, f)
-            save(model, q, qd, qdd, rows(w, slice(1, None)), t[1:], np.arange(s0 + 1, s1 + 1))
-            x = np.stack([q[:, -1], qd[:, -1], qdd[:, -1]], axis=1)
-            prev_f_end = f[:, -1]
+            first = (-(s0 + 1)) % stride + 1  # the block's first saved step (1: step s0 + 1)
+            kept, x = model.prop.run_kept(x, f, first, stride)
+            save(model, kept[:, 0].T, kept[:, 1].T, kept[:, 2].T, ld,
+                 first + stride * np.arange(kept.shape[0]))
+            prev_f_end = f[-1]
             done += s1 - s0
             if progress is not None:
                 progress(done / n_steps)
