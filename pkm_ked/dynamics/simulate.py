@@ -47,8 +47,9 @@ from types import SimpleNamespace
 
 import numpy as np
 import scipy.linalg as sla
-from scipy.interpolate import CubicSpline, PPoly
+from scipy.interpolate import CubicSpline
 
+from ..clearance.jit import ENABLED as _JIT, jit as _jit
 from ..errors import ModelError, SolverError
 from .integrators import gen_alpha_parameters, newmark_parameters
 from .modal import ModalPropagator
@@ -114,7 +115,6 @@ class _PoseModel:
         self.M, self.K = mats.M[i], mats.K[i]
         self.Z, self.gravity = mats.Z[i], mats.gravity[i]
         self.wrench_map = mats.wrench_map[i]
-        self.inertia_map = np.asarray((asm.M.T @ self.Z).T)  # Z^T M_full (M_full symmetric)
         self.asm = asm
         self.Phi, self.omega = Phi, np.sqrt(w2)
 
@@ -136,7 +136,8 @@ class _KnotModel:
             m = self.omega.size
             self.zeta = np.concatenate([r, np.full(max(m - r.size, 0), r[-1])])[:m]
         self.Psi = pm.Z @ Phi  # (n_full, m)
-        self.PhiT_inertia = Phi.T @ pm.inertia_map  # (m, n_full): Psi^T M_full
+        # (m, n_full): Psi^T M_full, from the sparse M_full (symmetric)
+        self.PhiT_inertia = np.ascontiguousarray(np.asarray(pm.asm.M.T @ self.Psi).T)
         self.g = Phi.T @ pm.gravity
         self.W = Phi.T @ pm.wrench_map  # (m, 6)
         H = self.PhiT_inertia @ feats_G  # (m, n_feat)
@@ -146,16 +147,33 @@ class _KnotModel:
         lo = max(int(np.searchsorted(x, span[0], side="right")) - 1, 0)
         hi = min(int(np.searchsorted(x, span[1], side="left")), x.size - 1)
         hi = max(hi, lo + 1)
-        self.rigid = PPoly(-np.einsum("mf,kif->kim", H, feats.c[:, lo:hi]), x[lo:hi + 1],
-                           extrapolate=True)
+        c = -np.einsum("mf,kif->kim", H, feats.c[:, lo:hi])  # (4, pieces, m), as PPoly's
+        # per piece p: f = [dx^3, dx^2, dx, 1, w] @ B[p], dx = t - x_p (the wrench map and the
+        # weights in the same product: one BLAS call per piece and block)
+        m = self.omega.size
+        self.x = x[lo:hi + 1]
+        self.B = np.empty((c.shape[1], 10, m))
+        self.B[:, :4] = np.swapaxes(c, 0, 1)
+        self.B[:, 3] += self.g
+        self.B[:, 4:] = self.W.T
         self.prop = ModalPropagator(self.omega, self.zeta, dt, par)
 
     def loads(self, w, t):
         """Modal loads (L, m), time-major: weights + wrench w (L, 6) at the reference point -
-        inertia of the rigid motion at times t (L,)."""
-        f = self.rigid(t)
-        f += w @ self.W.T
-        f += self.g
+        inertia of the rigid motion at times t (L,), sorted (the piecewise cubic extrapolated
+        beyond the segment's pieces, as scipy's PPoly)."""
+        piece = np.clip(np.searchsorted(self.x, t, side="right") - 1, 0, self.B.shape[0] - 1)
+        cut = np.concatenate([[0], np.flatnonzero(np.diff(piece)) + 1, [t.size]])
+        f = np.empty((t.size, self.B.shape[2]))
+        A = np.empty((t.size, 10))
+        dx = t - self.x[piece]
+        A[:, 2] = dx
+        A[:, 1] = dx * dx
+        A[:, 0] = A[:, 1] * dx
+        A[:, 3] = 1.0
+        A[:, 4:] = w
+        for a, b in zip(cut[:-1], cut[1:]):
+            np.matmul(A[a:b], self.B[piece[a]], out=f[a:b])
         return f
 
 
@@ -499,8 +517,11 @@ class _ChainLoads:
                 Wc, rc = self._exact(tc)
                 self._chunks[c] = (tc, Wc - self.rest(tc), rc)
             parts.append(self._chunks[c])
-        lo = k0 - (k0 // C) * C
-        return tuple(np.concatenate([p[i] for p in parts])[lo:lo + k1 - k0 + 1] for i in range(3))
+        lo, hi = k0 - (k0 // C) * C, k1 - (k1 // C) * C + 1
+        if len(parts) == 1:
+            return tuple(a[lo:hi] for a in parts[0])
+        return tuple(np.concatenate([parts[0][i][lo:]] + [p[i] for p in parts[1:-1]]
+                                    + [parts[-1][i][:hi]]) for i in range(3))
 
     def block(self, t):
         """(W_load at every instant t, more(idx) -> (W_total, r_tool) at t[idx])."""
@@ -511,11 +532,11 @@ class _ChainLoads:
             if k1 == K:
                 k1 = self._n_nodes - 1
             tc, Wc_load, rc = self._nodes(k0, k1)
-            j0, wts = _lagrange(tc, t, LOAD_POINTS)
-            W_load = _interp(Wc_load, j0, wts)
+            Wr = _lagrange_interp(tc, np.hstack([Wc_load, rc]), t, LOAD_POINTS)
+            W_load, r_tool = Wr[:, :6], Wr[:, 6:]
 
             def more(idx):
-                return (W_load[idx] + self.rest(t[idx]), _interp(rc, j0[idx], wts[idx]))
+                return W_load[idx] + self.rest(t[idx]), r_tool[idx]
         else:
             W, r_tool = self._exact(t)
             W_load = W - self.rest(t)
@@ -552,6 +573,42 @@ def _interp(vals, j0, w):
     for j in range(1, w.shape[1]):
         out += w[:, j, None] * vals[j0 + j]
     return out
+
+
+def _lagrange_interp(x, vals, t, n):
+    """:func:`_interp` of the node values ``vals`` (n_nodes, k) with the :func:`_lagrange`
+    weights at times t (L,): (L, k); compiled (numba: the same arithmetic point by point,
+    without the (L, n) temporaries), else through those two."""
+    if not _JIT:
+        j0, w = _lagrange(x, t, n)
+        return _interp(vals, j0, w)
+    t = np.ascontiguousarray(t, dtype=float)
+    j0 = np.clip(np.searchsorted(x, t, side="right") - n // 2, 0, x.size - n).astype(np.int64)
+    out = np.empty((t.size, vals.shape[1]))
+    _lagrange_kernel(np.ascontiguousarray(x, dtype=float), t, j0,
+                     np.ascontiguousarray(vals, dtype=float), n, out)
+    return out
+
+
+@_jit("void(float64[::1], float64[::1], int64[::1], float64[:, ::1], int64, float64[:, ::1])")
+def _lagrange_kernel(x, t, j0, vals, n, out):
+    """out[l] = sum_j w_j vals[j0[l] + j], w_j = prod_{m != j} (t - x_m) / (x_j - x_m) over
+    the n nodes from j0[l] (the operations of :func:`_lagrange` and :func:`_interp`)."""
+    k = vals.shape[1]
+    w = np.empty(n)
+    for i in range(t.size):
+        a = j0[i]
+        for j in range(n):
+            w[j] = 1.0
+        for j in range(n):
+            for m in range(n):
+                if m != j:
+                    w[j] *= (t[i] - x[a + m]) / (x[a + j] - x[a + m])
+        for c in range(k):
+            out[i, c] = w[0] * vals[a, c]
+        for j in range(1, n):
+            for c in range(k):
+                out[i, c] += w[j] * vals[a + j, c]
 
 
 def _given_loads(wrench):
@@ -613,10 +670,13 @@ def _abandon_output(atomic) -> None:
 class _Writer:
     """Saved outputs in memory, and appended to a NetCDF file when ``path`` is given."""
 
-    def __init__(self, path, names, joints):
+    def __init__(self, path, names, joints, n_hint: int = 0):
         self.names, self.joints = names, tuple(joints)
-        self.buf = {k: [] for k in names}
-        self.t = []
+        # preallocated for the ``n_hint`` instants expected (grown if more come): the
+        # dataset takes the arrays as they are, no concatenation at the end (peak memory)
+        self.n, self.cap = 0, max(int(n_hint), 1)
+        self.buf = None
+        self.t = np.empty(self.cap)
         self.f = None
         if path is not None:
             import weakref
@@ -649,9 +709,17 @@ class _Writer:
     def add(self, t, values):
         if t.size == 0:
             return
-        self.t.append(t)
+        n0, n1 = self.n, self.n + t.size
+        if self.buf is None:
+            self.buf = {k: np.empty((self.cap,) + np.shape(values[k])[1:]) for k in self.names}
+        if n1 > self.cap:
+            self.cap = max(n1, 2 * self.cap)
+            self.t = np.resize(self.t, self.cap)
+            self.buf = {k: np.resize(v, (self.cap,) + v.shape[1:]) for k, v in self.buf.items()}
+        self.t[n0:n1] = t
         for k in self.names:
-            self.buf[k].append(values[k])
+            self.buf[k][n0:n1] = values[k]
+        self.n = n1
         if self.f is not None:
             n0 = self.f.dimensions["time"].size
             n1 = n0 + t.size
@@ -663,15 +731,16 @@ class _Writer:
     def dataset(self, attrs, knots):
         import xarray as xr
 
-        t = np.concatenate(self.t) if self.t else np.zeros(0)
+        t = self.t[:self.n]
         data = {}
         for k in self.names:
             dims, u, ln = VARS[k]
-            data[k] = (dims, np.concatenate(self.buf[k]), {"units": u,
-                                                          "long_name": ln + " (base frame)"})
+            v = (self.buf[k][:self.n] if self.buf is not None else
+                 np.zeros((0,) + tuple(3 if d == "axis" else len(self.joints) for d in dims[1:])))
+            data[k] = (dims, v, {"units": u, "long_name": ln + " (base frame)"})
         data["knot_time"] = (("knot",), knots.t, {"units": "s",
                                                   "long_name": "times the matrices were refreshed"})
-        coords = {"time": ("time", t, {"units": "s", "standard_name": "time"}),
+        coords = {"time": ("time", t, {"units": "s", "standard_name": "time", "long_name": "time"}),
                   "axis": ("axis", list(AXES))}
         if self.joints:
             coords["joint"] = ("joint", list(self.joints))
@@ -886,7 +955,7 @@ def simulate(robot, trajectory, t_end, dt, *, damping="file", method: str = "new
              "reactions": ("reaction_force", "reaction_moment", "reaction_force_dynamic",
                            "reaction_moment_dynamic")}
     joints = [j.key for j in pms[0].asm.joints] if "reactions" in outputs else []
-    writer = _Writer(out, [k for o in outputs for k in names[o]], joints)
+    writer = _Writer(out, [k for o in outputs for k in names[o]], joints, n_steps // stride + 1)
 
     def loads(model, s0, s1):
         t = np.arange(s0, s1 + 1) * dt

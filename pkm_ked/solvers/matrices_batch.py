@@ -100,18 +100,19 @@ class BatchAssembly:
     def view(self, i: int, pose):
         """A :class:`pkm_ked.assembly.Assembly` of pose ``i`` (dense K, M, C as sparse
         matrices; bodies and joints at this pose; no limb substructures)."""
-        import scipy.sparse as sp
-
         from ..assembly.synthesis import Assembly
 
         ref = self.ref
         a = self.arrays
+        if getattr(self, "_sparse", None) is None:  # every pose's K, M, C at once
+            self._sparse = [_csr_batch(A) for A in (self.K, self.M, self.C)]
+            self._limb_index = {lb.name: k for k, lb in enumerate(ref.robot.limbs)}
         bodies = {}
         for b in ref.bodies:
             if b.kind == "platform":
                 nodes = a.p_ref[i][None, :]
             else:
-                k = [lb.name for lb in ref.robot.limbs].index(b.limb)
+                k = self._limb_index[b.limb]
                 s0, s1 = a.limbs[k].link_start[i, b.link_index], a.limbs[k].link_end[i, b.link_index]
                 if b.kind == "elastic":
                     s = np.linspace(0.0, 1.0, b.n_nodes)[:, None]
@@ -135,8 +136,32 @@ class BatchAssembly:
             Fu = np.outer(self.F_gravity[i], g / gg)
         return Assembly(robot=ref.robot, pose=pose, n_dofs=ref.n_dofs, platform=bodies["platform"],
                         bodies=tuple(bodies[b.key] for b in ref.bodies), joints=tuple(joints), limbs=(),
-                        K=sp.csr_matrix(self.K[i]), M=sp.csr_matrix(self.M[i]), F_gravity_unit=Fu,
-                        C=sp.csr_matrix(self.C[i]), constraints=ref.constraints)
+                        K=self._sparse[0][i], M=self._sparse[1][i], F_gravity_unit=Fu,
+                        C=self._sparse[2][i], constraints=ref.constraints)
+
+
+def _csr_batch(A: np.ndarray) -> list:
+    """``scipy.sparse.csr_matrix(A[i])`` for every i of A (N, r, c), with one scan of the
+    whole stack for its nonzeros (the same matrices: row-major order, explicit zeros
+    dropped)."""
+    import scipy.sparse as sp
+
+    N, r, c = A.shape
+    nz = A != 0.0
+    counts = nz.sum(axis=2)  # (N, r)
+    ii, rr, cc = np.nonzero(nz)
+    data = A[ii, rr, cc]
+    cc = cc.astype(np.int32)
+    ends = np.concatenate([[0], np.cumsum(counts.sum(axis=1))])
+    out = []
+    for i in range(N):
+        indptr = np.zeros(r + 1, dtype=np.int32)
+        np.cumsum(counts[i], out=indptr[1:])
+        m = sp.csr_matrix((data[ends[i]:ends[i + 1]], cc[ends[i]:ends[i + 1]], indptr),
+                          shape=(r, c))
+        m.has_sorted_indices = True  # np.nonzero is row-major: sorted within each row
+        out.append(m)
+    return out
 
 
 def assemble_batch(robot, poses, ref=None) -> BatchAssembly:

@@ -263,6 +263,36 @@ def _newton(spec, ind, x0, n_iter=12):
     return (x, ev) if f <= ACCEPT_FACTOR * _tol.closure_position_m else None
 
 
+#: the batched loop closure's solution of a sample is taken as its Newton start when it is
+#: nearer the previous sample's predictor than half its distance to the previous solution
+#: plus this (m, rad): a branch change or a wrapped angle jumps farther
+CONTINUATION_SLACK = 1e-6
+
+
+def _batch_x(robot, X):
+    """The unknowns x (n, n_x) of the poses at the independent coordinates X (n, n_ind) by
+    the batched loop closure (:func:`pkm_ked.solvers.sweep.batch_kinematics.solve_batch`,
+    no per-pose fallback); NaN rows where it did not close; None if it refuses the robot."""
+    from ..solvers.sweep.batch_kinematics import solve_batch
+
+    try:
+        bp = solve_batch(robot, X, fallback=False)
+    except Exception:  # noqa: BLE001 - the per-sample Newton decides, as without the batch
+        return None
+    x = np.array(bp.x, dtype=float)
+    x[~np.asarray(bp.reached, bool)] = np.nan
+    return x
+
+
+def _continues(xk, x_prev, pred) -> bool:
+    """Whether the batched solution ``xk`` continues the branch of the previous sample
+    ``x_prev``: closer to its predictor ``pred`` than half the step plus the slack."""
+    if xk.shape != x_prev.shape or not np.all(np.isfinite(xk)):
+        return False
+    return float(np.max(np.abs(xk - pred))) <= (0.5 * float(np.max(np.abs(xk - x_prev)))
+                                                + CONTINUATION_SLACK)
+
+
 def _at_time(err: KinematicsError, t: float) -> KinematicsError:
     msg = str(err).split("\n")[0]
     if err.limb is not None and msg.startswith(f"limb {err.limb!r}: "):
@@ -290,6 +320,10 @@ def rigid_motion(robot, trajectory: Trajectory, t, *, check_range: bool = True,
     poses = []
     prev = initial
     x_prev = xd_prev = xdd_prev = None
+    # every sample's loop closure at once; each one still starts from the previous sample
+    # (its predictor) unless the batched solution continues that sample's branch
+    xb = _batch_x(robot, X) if initial is None and n > 2 else None
+    n_batch = 0
     keys, lists = [], {}
     jr, ja = {}, {}
     for k in range(n):
@@ -301,7 +335,11 @@ def rigid_motion(robot, trajectory: Trajectory, t, *, check_range: bool = True,
         got = None
         if x_prev is not None:
             h = tk - float(st.t[k - 1])
-            got = _newton(spec, ind, x_prev + h * xd_prev + 0.5 * h * h * xdd_prev)
+            start = x_prev + h * xd_prev + 0.5 * h * h * xdd_prev
+            if xb is not None and _continues(xb[k], x_prev, start):
+                start = xb[k]
+                n_batch += 1
+            got = _newton(spec, ind, start)
         if got is not None:
             x, ev = got
             try:  # a closed loop can still leave a telescopic joint's stroke
