@@ -304,3 +304,19 @@ def test_compiled_kernel_equals_the_methods(tmp_path):
     o = np.empty(k.n_outputs)
     k.outputs(0.0, y, v0, k.params, o)
     np.testing.assert_allclose(o, prob.outputs(0.0, y, v0), rtol=1e-12)
+
+
+def test_unmet_knot_tolerance_warns_with_clearance(robot, eq38):
+    """As the clearance-free path: a knot tolerance the rigid grid cannot keep is said (and
+    recorded), a kept one gives no warning."""
+    import warnings
+
+    from pkm_ked.errors import PkmKedWarning
+
+    with pytest.warns(PkmKedWarning, match="knot tolerance"):
+        tight = pk.simulate(robot, eq38, 2e-3, 1e-3, clearance=True, knot_tol=1e-12)
+    assert tight.attrs["knot_tol_met"] == 0
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", PkmKedWarning)
+        kept = pk.simulate(robot, eq38, 2e-3, 1e-3, clearance=True)
+    assert kept.attrs["knot_tol_met"] == 1

@@ -270,6 +270,23 @@ def test_unmet_knot_tolerance_warns(polish):
     assert loose.attrs["knot_tol_met"] == 1
 
 
+def test_time_coordinate_and_rigid_sampling_attributes(polish, tmp_path):
+    """The time coordinate carries its CF attributes (units, standard and long name) in memory
+    and on disk; the rigid sampling the limits and the knots are checked on is recorded."""
+    import xarray as xr
+
+    T = 0.4
+    path = tmp_path / "run.nc"
+    ds = _run(polish, T, out=path)
+    with xr.open_dataset(path, engine="h5netcdf") as on_disk:
+        for d in (ds, on_disk):
+            assert d.time.attrs["units"] == "s" and d.time.attrs["long_name"] == "time"
+            assert d.time.attrs["standard_name"] == "time"
+            assert d.attrs["rigid_dt_s"] == pytest.approx(T / 16)
+            # the grid (17 samples over 16 steps) and any midpoints the refinement added
+            assert d.attrs["n_rigid_samples"] >= 17
+            assert d.attrs["n_knots"] <= d.attrs["n_rigid_samples"]
+
 def test_knots_see_a_change_between_two_equal_ends():
     """A change periodic at the knot spacing (the matrices equal at two samples, different
     between them) is seen: the change is measured at every rigid sample, not only at the

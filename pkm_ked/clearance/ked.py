@@ -595,9 +595,11 @@ def simulate_clearance(robot, trajectory, t_end, dt, *, clearance=True, clearanc
     nb = contacts.n_b
 
     # rigid motion, knots and loads: the clearance-free KED's own machinery
-    _, t_r, motion_at, L = ked._rigid_grid(robot, trajectory, t_end, rigid_dt, motion, check_range)
+    h_r, t_r, motion_at, L = ked._rigid_grid(robot, trajectory, t_end, rigid_dt, motion, check_range)
     rm = motion_at(t_r)
     k_idx, pms, change, met = ked._choose_knots(robot, rm.poses, knot_tol, frozen, L)
+    if not met:  # as the clearance-free path (this grid is not refined)
+        ked._warn_knot_tol(change, knot_tol, h_r, 0, stacklevel=4)
     keys = [b.key for b in pms[0].asm.bodies]
     feats = CubicSpline(t_r, ked._feature_series(rm, keys), axis=0)
     omega_b = {k: CubicSpline(t_r, np.asarray(rm.bodies[k].omega), axis=0) for k in keys

@@ -136,6 +136,15 @@ class ModalPropagator:
         # compiled loop (over the modes innermost: vectorized, the loads read in time order)
         self._coef = (np.ascontiguousarray(A.reshape(-1, 9).T), np.ascontiguousarray(b0.T),
                       np.ascontiguousarray(b1.T))
+        self._b1 = b1
+        self._filters = None
+
+    def _filter_coefficients(self):
+        """The IIR form of the step (module doc): P1, P2 (m, 3, 3), den (m, 4), num (m, 3, 4);
+        formed on the first :meth:`run` (the compiled :meth:`run_kept` steps x directly)."""
+        if self._filters is not None:
+            return self._filters
+        A, b0, b1 = self.A, self.b0, self._b1
         I = np.eye(3)
         p1 = -np.trace(A, axis1=1, axis2=2)
         A2 = A @ A
@@ -143,28 +152,30 @@ class ModalPropagator:
         p3 = -np.linalg.det(A)
         P1 = A + p1[:, None, None] * I
         P2 = A2 + p1[:, None, None] * A + p2[:, None, None] * I
-        self.P1, self.P2 = P1, P2
-        self.den = np.stack([np.ones_like(p1), p1, p2, p3], axis=1)  # (m, 4)
+        den = np.stack([np.ones_like(p1), p1, p2, p3], axis=1)  # (m, 4)
         P1b1 = np.einsum("mij,mj->mi", P1, b1)
         P1b0 = np.einsum("mij,mj->mi", P1, b0)
         P2b1 = np.einsum("mij,mj->mi", P2, b1)
         P2b0 = np.einsum("mij,mj->mi", P2, b0)
-        self.num = np.stack([b1, b0 + P1b1, P1b0 + P2b1, P2b0], axis=2)  # (m, 3 comp, 4)
+        num = np.stack([b1, b0 + P1b1, P1b0 + P2b1, P2b0], axis=2)  # (m, 3 comp, 4)
+        self._filters = (P1, P2, den, num)
+        return self._filters
 
     def run(self, x0: np.ndarray, f: np.ndarray):
         m, L = f.shape[0], f.shape[1] - 1
+        P1, P2, den, num = self._filter_coefficients()
         xi = np.einsum("mij,mj->mi", self.A, x0) + self.b0 * f[:, :1]
-        zi = np.stack([xi, np.einsum("mij,mj->mi", self.P1, xi),
-                       np.einsum("mij,mj->mi", self.P2, xi)], axis=2)  # (m, 3 comp, 3)
+        zi = np.stack([xi, np.einsum("mij,mj->mi", P1, xi),
+                       np.einsum("mij,mj->mi", P2, xi)], axis=2)  # (m, 3 comp, 3)
         out = np.empty((3, m, L))
         s = np.ascontiguousarray(f[:, 1:], dtype=float)
         for i in range(m):
-            d = self.den[i]
+            d = den[i]
             for c in range(3):
                 if _linear_filter is not None:  # same arguments as lfilter passes it (a[0] = 1)
-                    out[c, i], _ = _linear_filter(self.num[i, c], d, s[i], -1, zi[i, c])
+                    out[c, i], _ = _linear_filter(num[i, c], d, s[i], -1, zi[i, c])
                 else:  # pragma: no cover
-                    out[c, i], _ = lfilter(self.num[i, c], d, s[i], zi=zi[i, c])
+                    out[c, i], _ = lfilter(num[i, c], d, s[i], zi=zi[i, c])
         return out[0], out[1], out[2]
 
     def run_kept(self, x0: np.ndarray, f: np.ndarray, first: int, stride: int):

@@ -303,6 +303,22 @@ def _rigid_grid(robot, trajectory, t_end, rigid_dt, motion, check_range):
     return h_r, t_r, motion_at, L
 
 
+def _warn_knot_tol(change, tol, h_r, levels, stacklevel=3):
+    """PkmKedWarning: the knots could not keep the tolerance ``tol`` on the rigid grid
+    (step ``h_r`` s, halved up to ``levels`` times where needed); ``change`` between knots."""
+    # the refresh tolerance is a promise on the result: say when the grid could not keep it
+    import warnings
+
+    from ..errors import PkmKedWarning
+
+    refined = f", halved up to {levels} times where needed" if levels else ""
+    warnings.warn(PkmKedWarning(
+        f"the matrices change by up to {float(np.max(change)):.3g} between neighbouring knots, "
+        f"more than the knot tolerance {tol:g}, on the rigid-motion grid (every "
+        f"{h_r:.3g} s{refined}): pass a smaller rigid_dt (CLI: --rigid-dt), or a larger "
+        "knot_tol (--knot-tol)"), stacklevel=stacklevel)
+
+
 def _choose_knots(robot, poses, tol, frozen, L):
     """(knots, their pose models, change, met) on the given rigid samples ``poses``, without
     refining the grid (the clearance KED's entry, :mod:`pkm_ked.clearance.ked`; see
@@ -548,8 +564,9 @@ class _ChainLoads:
 
 #: nodes of the Lagrange interpolation of the serial chain's wrench (load_dt > dt)
 LOAD_POINTS = 6
-#: nodes of the ``load_dt`` grid per evaluation of the serial chain (memory: 9 floats each)
-LOAD_CHUNK = 16_384
+#: nodes of the ``load_dt`` grid per evaluation of the serial chain (its (n, 3, 3) temporaries
+#: stay in cache: 2.5 us a node against 3.8 us at 16k)
+LOAD_CHUNK = 4096
 
 
 def _lagrange(x, t, n):
@@ -854,6 +871,9 @@ def simulate(robot, trajectory, t_end, dt, *, damping="file", method: str = "new
     ``check_range``: stop (KinematicsError naming the time) where a coordinate leaves its
     declared range, and (naming the time and the limb) at the first rigid sample outside a
     joint limit of the file; an unreachable pose always stops, naming the time and the limb.
+    The joint limits and the matrices' change are checked at the rigid samples only (every
+    ``rigid_dt``, halved where the knot tolerance needs it; the dataset's attributes
+    ``rigid_dt_s`` and ``n_rigid_samples``): what happens between two samples is not seen.
     ``clearance``: True (the robot file's bearing clearances, their nominal values) or a
     mapping {bearing name: {"radial": m, "axial": m}} overriding some: the coupled nonlinear
     run of :func:`pkm_ked.clearance.ked.simulate_clearance` (``clearance_options``: its
@@ -913,16 +933,7 @@ def simulate(robot, trajectory, t_end, dt, *, damping="file", method: str = "new
     t_r = np.asarray(rm.t, dtype=float)
     knots = Knots(t=t_r[k_idx], change=change, tol=float(knot_tol), met=bool(met))
     if not met:
-        # the refresh tolerance is a promise on the result: say when the grid could not keep it
-        import warnings
-
-        from ..errors import PkmKedWarning
-
-        warnings.warn(PkmKedWarning(
-            f"the matrices change by up to {float(np.max(change)):.3g} between neighbouring knots, "
-            f"more than the knot tolerance {knot_tol:g}, on the rigid-motion grid (every "
-            f"{h_r:.3g} s, halved up to {REFINE_LEVELS} times where needed): pass a smaller "
-            "rigid_dt (CLI: --rigid-dt), or a larger knot_tol (--knot-tol)"), stacklevel=2)
+        _warn_knot_tol(change, knot_tol, h_r, REFINE_LEVELS)
     asm_keys = [b.key for b in pms[0].asm.bodies]
     feats = CubicSpline(t_r, _feature_series(rm, asm_keys), axis=0)
 
@@ -1024,6 +1035,7 @@ def simulate(robot, trajectory, t_end, dt, *, damping="file", method: str = "new
     attrs = {"method": method, "rho_inf": float(rho_inf) if method == "gen-alpha" else -1.0,
              "dt_s": dt, "t_end_s": t_end, "knot_tol": float(knot_tol),
              "knot_tol_met": int(knots.met), "n_knots": int(tk.size), "frozen": int(bool(frozen)),
+             "rigid_dt_s": float(h_r), "n_rigid_samples": int(t_r.size),
              "damping": "none" if damp is None else (
                  f"rayleigh lambda1={damp[1][0]} 1/s lambda2={damp[1][1]} s"
                  if damp[0] == "rayleigh" else "modal ratios " + ",".join(map(str, damp[1]))),
