@@ -197,6 +197,67 @@ def _limb_recursion(ls, q, qd, qdd):
     return out, None  # pragma: no cover - a limb always ends with its closing joint
 
 
+def _rot_axis_batch(axis, q):
+    """Rotations (n, 3, 3) by the angles q (n,) about the unit ``axis`` (3,): the entries of
+    :func:`pkm_ked.rotations.rot_axis`."""
+    x, y, z = (float(v) for v in axis)
+    c, s = np.cos(q), np.sin(q)
+    C = 1.0 - c
+    R = np.empty(q.shape + (3, 3))
+    R[:, 0, 0], R[:, 0, 1], R[:, 0, 2] = c + x * x * C, x * y * C - z * s, x * z * C + y * s
+    R[:, 1, 0], R[:, 1, 1], R[:, 1, 2] = y * x * C + z * s, c + y * y * C, y * z * C - x * s
+    R[:, 2, 0], R[:, 2, 1], R[:, 2, 2] = z * x * C - y * s, z * y * C + x * s, c + z * z * C
+    return R
+
+
+def _limb_recursion_batch(ls, q, qd, qdd):
+    """:func:`_limb_recursion` at n samples at once (q, qd, qdd (n, n_vars)): per non-closing
+    joint the child frame's (R (n, 3, 3), p, v, a, omega, alpha (n, 3))."""
+    from ..serial.kinematics import cross, mat_const, mat_vec
+
+    n = q.shape[0]
+    R = np.broadcast_to(np.asarray(ls.R_mount, float), (n, 3, 3))
+    p = np.broadcast_to(np.asarray(ls.p_mount, float), (n, 3))
+    v, a, w, al = (np.zeros((n, 3)) for _ in range(4))
+
+    def turn(R, w, al, axis, o):
+        s = mat_vec(R, axis)
+        sq = s * qd[:, o, None]
+        return (R @ _rot_axis_batch(axis, q[:, o]), w + sq,
+                al + s * qdd[:, o, None] + cross(w, sq))
+
+    out = []
+    for js in ls.joints:
+        r = mat_vec(R, js.p_origin)
+        wr = cross(w, r)
+        a = a + cross(al, r) + cross(w, wr)
+        v = v + wr
+        p = p + r
+        R = mat_const(np.ascontiguousarray(R), js.R_origin)
+        if js.closing:
+            return out
+        o, t = js.offset, js.type
+        if t == "P":
+            s = mat_vec(R, js.axis)
+            d = s * q[:, o, None]
+            wd = cross(w, d)
+            sq = s * qd[:, o, None]
+            a = a + cross(al, d) + cross(w, wd) + 2.0 * cross(w, sq) + s * qdd[:, o, None]
+            v = v + wd + sq
+            p = p + d
+        elif t == "R":
+            R, w, al = turn(R, w, al, js.axis, o)
+        elif t == "U":
+            R, w, al = turn(R, w, al, js.axis, o)
+            R, w, al = turn(R, w, al, js.axis2, o + 1)
+        elif t == "S":
+            raise ModelError(f"rigid_motion: a spherical joint inside a limb ({js.joint.key}) is not "
+                             "supported", path=js.joint.key, expected="S joints only as closing joints",
+                             got="S inside the chain")
+        out.append((R, p, v, a, w, al))
+    return out  # pragma: no cover - a limb always ends with its closing joint
+
+
 def _bias(spec, ev, c6, c6d, q_all, qd_all):
     """gamma (n_res,): d^2F/dt^2 at zero second derivatives."""
     conv = spec.robot.pose_spec.convention
@@ -323,9 +384,8 @@ def rigid_motion(robot, trajectory: Trajectory, t, *, check_range: bool = True,
     # every sample's loop closure at once; each one still starts from the previous sample
     # (its predictor) unless the batched solution continues that sample's branch
     xb = _batch_x(robot, X) if initial is None and n > 2 else None
-    n_batch = 0
-    keys, lists = [], {}
-    jr, ja = {}, {}
+    R_P = np.zeros((n, 3, 3))
+    Q, Qd, Qdd = np.zeros((n, nq)), np.zeros((n, nq)), np.zeros((n, nq))
     for k in range(n):
         tk = float(st.t[k])
         try:
@@ -338,7 +398,6 @@ def rigid_motion(robot, trajectory: Trajectory, t, *, check_range: bool = True,
             start = x_prev + h * xd_prev + 0.5 * h * h * xdd_prev
             if xb is not None and _continues(xb[k], x_prev, start):
                 start = xb[k]
-                n_batch += 1
             got = _newton(spec, ind, start)
         if got is not None:
             x, ev = got
@@ -367,33 +426,27 @@ def rigid_motion(robot, trajectory: Trajectory, t, *, check_range: bool = True,
         c6dd = coords6(spec, Xdd[k], xdd)
         C6[k], C6d[k], C6dd[k] = c6, c6d, c6dd
         x_prev, xd_prev, xdd_prev = x, xd, xdd
-        # platform
-        conv = robot.pose_spec.convention
-        E = euler_rate_matrix(conv, c6[3:])
-        wP = E @ c6d[3:]
-        alP = E @ c6dd[3:] + _euler_bias(conv, E, c6d[3:])
-        rec = [(PLATFORM, ev.R, c6[:3], c6d[:3], c6dd[:3], wP, alP)]
-        qa, qda, qdda = x[spec.n_dep:], xd[spec.n_dep:], xdd[spec.n_dep:]
-        for ls in spec.limbs:
-            q0 = ls.x_offset - spec.n_dep
-            sl = slice(q0, q0 + ls.n_vars)
-            frames, _ = _limb_recursion(ls, qa[sl], qda[sl], qdda[sl])
-            for j, js in enumerate(ls.joints[:-1]):
-                if js.n_vars:
-                    o = q0 + js.offset
-                    jr.setdefault(js.joint.key, []).append(qda[o:o + js.n_vars].copy())
-                    ja.setdefault(js.joint.key, []).append(qdda[o:o + js.n_vars].copy())
-            for j, link in enumerate(ls.limb.links):
-                f = frames[j]
-                rec.append((link.key, f.R, f.p, f.v, f.a, f.w, f.al))
-        if k == 0:
-            keys = [r[0] for r in rec]
-            lists = {key: [[] for _ in range(6)] for key in keys}
-        for r in rec:
-            for m in range(6):
-                lists[r[0]][m].append(r[1 + m])
-    bodies = {key: BodyMotion(*(np.array(v) for v in lists[key])) for key in keys}
+        R_P[k] = ev.R
+        Q[k], Qd[k], Qdd[k] = x[spec.n_dep:], xd[spec.n_dep:], xdd[spec.n_dep:]
+    # every body's motion at all samples at once, from the joint values, rates, accelerations
+    conv = robot.pose_spec.convention
+    E = euler_rate_matrix(conv, C6[:, 3:])
+    wP = np.einsum("nij,nj->ni", E, C6d[:, 3:])
+    alP = np.einsum("nij,nj->ni", E, C6dd[:, 3:]) + _euler_bias_batch(conv, E, C6d[:, 3:])
+    bodies = {PLATFORM: BodyMotion(R_P, C6[:, :3].copy(), C6d[:, :3].copy(), C6dd[:, :3].copy(),
+                                   wP, alP)}
+    jr, ja = {}, {}
+    for ls in spec.limbs:
+        q0 = ls.x_offset - spec.n_dep
+        sl = slice(q0, q0 + ls.n_vars)
+        frames = _limb_recursion_batch(ls, Q[:, sl], Qd[:, sl], Qdd[:, sl])
+        for js in ls.joints[:-1]:
+            if js.n_vars:
+                o = q0 + js.offset
+                jr[js.joint.key] = Qd[:, o:o + js.n_vars].copy()
+                ja[js.joint.key] = Qdd[:, o:o + js.n_vars].copy()
+        for j, link in enumerate(ls.limb.links):
+            bodies[link.key] = BodyMotion(*(np.array(f) for f in frames[j]))  # own arrays
     return RigidMotion(t=st.t, state=st, poses=poses, bodies=bodies, coords=C6, coords_d=C6d,
-                       coords_dd=C6dd, joint_rates={k_: np.array(v) for k_, v in jr.items()},
-                       joint_accelerations={k_: np.array(v) for k_, v in ja.items()},
+                       coords_dd=C6dd, joint_rates=jr, joint_accelerations=ja,
                        convention=robot.pose_spec.convention)
