@@ -17,7 +17,8 @@ y_k = x_{k+1} satisfy
 
 which ``scipy.signal.lfilter`` evaluates (a compiled loop; the free response enters as its
 initial state ``zi``). It is algebraically the same recurrence as the plain step loop, so it
-equals it to round-off. Truncated to the lowest modes, the static correction (mode
+equals it to round-off. :meth:`ModalPropagator.run_kept` runs the step itself for every mode
+at once, compiled with numba (the modes innermost), and keeps only the instants asked for. Truncated to the lowest modes, the static correction (mode
 acceleration method) adds the residual flexibility's quasi-static response
 (K^-1 - Phi_k diag(omega_k^-2) Phi_k^T) F(t) to the displacement.
 """

@@ -26,9 +26,11 @@ differ by more than ``knot_tol`` the grid is refined there (their midpoint added
 past the choice, and each only for its segment.
 
 **Stepping.** Between knots the system is linear time-invariant: in its M-orthonormal modes
-(classical damping) the Newmark or generalized-alpha recurrence runs per mode as a compiled
-filter over blocks of steps (:class:`pkm_ked.dynamics.modal.ModalPropagator`), equal to the
-plain step loop to round-off. At a knot the state is carried over to the new modes: the
+(classical damping) the Newmark or generalized-alpha step runs for every mode at once as a
+compiled loop over blocks of steps, keeping only the saved instants
+(:meth:`pkm_ked.dynamics.modal.ModalPropagator.run_kept`; without numba the per-mode filter
+of :meth:`~pkm_ked.dynamics.modal.ModalPropagator.run`), equal to the plain step loop to
+round-off. At a knot the state is carried over to the new modes: the
 quasi-static part of the displacement is the new model's (K^-1 F at that instant), the
 dynamic remainder u - K_old^-1 F and the velocity are projected as fields, M-orthogonally
 (q = Psi^T M_full u, Psi = Z Phi), and the acceleration restarts from the new equilibrium;
