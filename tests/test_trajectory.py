@@ -107,12 +107,9 @@ def test_rigid_motion_against_finite_differences(polishing):
     assert max(worst.values()) < 1e-6, worst
 
 
-@pytest.mark.parametrize("name", ["sprint_z3", "hexapod_6ups", "rps_3", "tricept"])
-def test_rigid_motion_fd_other_robots(name):
-    """The same on the other bundled robots (ZXZ and XYZ angles; PRS, UPS, RPS, UP(S) limbs;
-    dependent angles and positions), each independent coordinate oscillating over a tenth of
-    its range; derivatives of the callable by its finite differences."""
-    robot = pk.load_robot(ROBOTS / f"{name}.yaml")
+def _oscillating(robot):
+    """Each independent coordinate oscillating about home over a tenth of its range (its
+    derivatives by the callable's finite differences)."""
     ind = robot.pose_spec.independent
     home = np.array([c.home for c in ind])
     span = np.array([c.upper - c.lower for c in ind])
@@ -120,7 +117,16 @@ def test_rigid_motion_fd_other_robots(name):
     def f(t):
         return np.column_stack([home[i] + 0.1 * span[i] * np.sin((i + 1) * 0.7 * t) for i in range(len(ind))])
 
-    worst = _fd_check(robot, pk.trajectory.from_function(robot, f, h=1e-3), [0.4, 1.1], h=2e-3)
+    return pk.trajectory.from_function(robot, f, h=1e-3)
+
+
+@pytest.mark.parametrize("name", ["sprint_z3", "hexapod_6ups", "rps_3", "tricept"])
+def test_rigid_motion_fd_other_robots(name):
+    """The same on the other bundled robots (ZXZ and XYZ angles; PRS, UPS, RPS, UP(S) limbs;
+    dependent angles and positions), each independent coordinate oscillating over a tenth of
+    its range; derivatives of the callable by its finite differences."""
+    robot = pk.load_robot(ROBOTS / f"{name}.yaml")
+    worst = _fd_check(robot, _oscillating(robot), [0.4, 1.1], h=2e-3)
     assert max(worst.values()) < 1e-6, worst
 
 
@@ -305,3 +311,40 @@ def test_platform_at_interpolates_the_rigid_motion(polishing):
         assert a["a_O"] / b["a_O"] > 12 and a["alpha"] / b["alpha"] > 12, errs
     with pytest.raises(ModelError, match="outside"):
         m.platform_at(3.0)
+
+
+@pytest.mark.parametrize("name", ["polishing_5dof", "sprint_z3", "hexapod_6ups", "rps_3", "tricept"])
+def test_batched_rigid_motion_equals_the_per_sample_loop(name, monkeypatch):
+    """The batched path (every sample's closure at once, then the rates, bias and
+    accelerations of all samples together) against the per-sample loop: with the batched
+    closure as each sample's Newton start the same to round-off; with no batched closure at
+    all (each Newton from the previous sample's predictor) to the closure's tolerance."""
+    import importlib
+
+    rmod = importlib.import_module("pkm_ked.trajectory.rigid_motion")  # the module, not the function
+    robot = pk.load_robot(ROBOTS / f"{name}.yaml")
+    if name == "polishing_5dof":  # its own trajectory (it drives the serial chain too)
+        tr, t = pk.trajectory.load("polishing-eq38", robot), np.linspace(0.0, 40.0, 13)
+    else:  # as test_rigid_motion_fd_other_robots, within the coordinates' ranges
+        tr, t = _oscillating(robot), np.linspace(0.4, 1.1, 13)
+    fast = rmod.rigid_motion(robot, tr, t)
+    with monkeypatch.context() as m:
+        m.setattr(rmod, "_batched", lambda *a, **k: None)
+        loop = rmod.rigid_motion(robot, tr, t)
+    with monkeypatch.context() as m:
+        m.setattr(rmod, "_batch_x", lambda *a, **k: None)
+        cold = rmod.rigid_motion(robot, tr, t)
+    for ref, tol in ((loop, 1e-12), (cold, 1e-8)):
+        assert list(fast.bodies) == list(ref.bodies)
+        for key, b in ref.bodies.items():
+            for field in ("R", "p_O", "v_O", "a_O", "omega", "alpha"):
+                a, r = getattr(fast.bodies[key], field), getattr(b, field)
+                assert np.abs(a - r).max() <= tol * max(np.abs(r).max(), 1.0), (key, field)
+        for got, want in ((fast.joint_rates, ref.joint_rates),
+                          (fast.joint_accelerations, ref.joint_accelerations)):
+            assert list(got) == list(want)
+            for key in want:
+                assert np.abs(got[key] - want[key]).max() <= tol * max(np.abs(want[key]).max(), 1.0)
+        for a, r in ((fast.coords, ref.coords), (fast.coords_d, ref.coords_d),
+                     (fast.coords_dd, ref.coords_dd)):
+            assert np.abs(a - r).max() <= tol * max(np.abs(r).max(), 1.0)

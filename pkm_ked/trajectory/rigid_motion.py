@@ -212,7 +212,7 @@ def _rot_axis_batch(axis, q):
 
 def _limb_recursion_batch(ls, q, qd, qdd):
     """:func:`_limb_recursion` at n samples at once (q, qd, qdd (n, n_vars)): per non-closing
-    joint the child frame's (R (n, 3, 3), p, v, a, omega, alpha (n, 3))."""
+    joint the child frame's (R (n, 3, 3), p, v, a, omega, alpha (n, 3)), and the chain end's."""
     from ..serial.kinematics import cross, mat_const, mat_vec
 
     n = q.shape[0]
@@ -235,7 +235,7 @@ def _limb_recursion_batch(ls, q, qd, qdd):
         p = p + r
         R = mat_const(np.ascontiguousarray(R), js.R_origin)
         if js.closing:
-            return out
+            return out, (R, p, v, a, w, al)
         o, t = js.offset, js.type
         if t == "P":
             s = mat_vec(R, js.axis)
@@ -255,7 +255,7 @@ def _limb_recursion_batch(ls, q, qd, qdd):
                              "supported", path=js.joint.key, expected="S joints only as closing joints",
                              got="S inside the chain")
         out.append((R, p, v, a, w, al))
-    return out  # pragma: no cover - a limb always ends with its closing joint
+    return out, None  # pragma: no cover - a limb always ends with its closing joint
 
 
 def _bias(spec, ev, c6, c6d, q_all, qd_all):
@@ -289,6 +289,60 @@ def _bias(spec, ev, c6, c6d, q_all, qd_all):
             _, C = _closure_C(ls, ev, R_A)
             g[r0 + 3:r0 + 6] = C @ dal
     return g
+
+
+def _bias_batch(spec, R, C6, C6d, Q, Qd, evs):
+    """:func:`_bias` at n samples at once: R (n, 3, 3) the platform rotations, C6, C6d (n, 6)
+    the pose coordinates and rates, Q, Qd (n, n_q) the joint values and rates, ``evs`` the
+    samples' closure evaluations (for fixed closing joints); gamma (n, n_res)."""
+    from ..serial.kinematics import cross, mat_const
+
+    def dot(a, b):
+        return np.einsum("ni,ni->n", a, b)
+
+    def rot(M, v):
+        return np.einsum("nij,j->ni", M, np.asarray(v, float))
+
+    conv = spec.robot.pose_spec.convention
+    n = C6.shape[0]
+    E = euler_rate_matrix(conv, C6[:, 3:])
+    wP = np.einsum("nij,nj->ni", E, C6d[:, 3:])
+    alP = _euler_bias_batch(conv, E, C6d[:, 3:])
+    g = np.zeros((n, spec.n_res))
+    for ls in spec.limbs:
+        q0 = ls.x_offset - spec.n_dep
+        sl = slice(q0, q0 + ls.n_vars)
+        _, (R_E, _, _, a_E, wE, al_E) = _limb_recursion_batch(ls, Q[:, sl], Qd[:, sl],
+                                                              np.zeros_like(Q[:, sl]))
+        r = rot(R, ls.p_po)
+        aA = cross(alP, r) + cross(wP, cross(wP, r))
+        r0 = ls.r_offset
+        g[:, r0:r0 + 3] = a_E - aA
+        js = ls.closing
+        R_A = mat_const(R, ls.R_po)
+        dal = al_E - alP
+        if js.type in ("U", "R"):
+            pairs = ([(rot(R_E, js.axis), rot(R_A, js.axis2))] if js.type == "U" else
+                     [(rot(R_E, e), rot(R_A, js.axis)) for e in ls.E_perp])
+            for k, (u, w) in enumerate(pairs):
+                wu, ww = cross(wE, u), cross(wP, w)
+                g[:, r0 + 3 + k] = (dot(cross(u, w), dal) + dot(cross(wE, wu), w)
+                                    + 2.0 * dot(wu, ww) + dot(u, cross(wP, ww)))
+        elif js.type == "fixed":
+            for i in range(n):
+                _, C = _closure_C(ls, evs[i], R_A[i])
+                g[i, r0 + 3:r0 + 6] = C @ dal[i]
+    return g
+
+
+def _solve_lin_batch(A, b):
+    """:func:`_solve_lin` of A (n, r, c) x = b (n, r) for every sample."""
+    if A.shape[1] == A.shape[2]:
+        try:
+            return np.linalg.solve(A, b[..., None])[..., 0]
+        except np.linalg.LinAlgError:
+            pass
+    return np.stack([_solve_lin(a, v) for a, v in zip(A, b)])
 
 
 def _closure_C(ls, ev, R_A):
@@ -354,6 +408,82 @@ def _continues(xk, x_prev, pred) -> bool:
                                                 + CONTINUATION_SLACK)
 
 
+def _validated(robot, names, xk, tk, check_range):
+    """validate_coords of one sample's independent values ``xk``, its error naming the time."""
+    try:
+        return validate_coords(robot, dict(zip(names, xk)), check_range)
+    except KinematicsError as err:
+        raise _at_time(err, tk) from None
+
+
+def _pose_at(spec, ind, values, x, ev, tk):
+    """The Pose of a closed sample, its error naming the time: a closed loop can still leave
+    a telescopic joint's stroke."""
+    try:
+        return _build_pose(spec, ind, values, x, ev)
+    except KinematicsError as err:
+        raise _at_time(err, tk) from None
+
+
+def _solved(robot, spec, ind, values, tk, check_range, prev):
+    """A sample solved from scratch (:func:`pkm_ked.kinematics.solve_pose`, warm from the
+    Pose ``prev`` first if given): (pose, x, its evaluation with the Jacobian); the error
+    names the time."""
+    try:
+        pose = solve_pose(robot, values, check_range=check_range, initial=prev)
+    except KinematicsError:
+        try:
+            pose = solve_pose(robot, values, check_range=check_range)
+        except KinematicsError as err:
+            raise _at_time(err, tk) from None
+    x = _x_from_pose(spec, pose)
+    return pose, x, evaluate(spec, coords6(spec, ind, x), x[spec.n_dep:], jac=True)
+
+
+def _batched(robot, spec, st, X, Xd, Xdd, xb, check_range):
+    """:func:`rigid_motion` when every sample's batched closure ``xb`` continues the previous
+    sample's branch (the test of the per-sample loop, :func:`_continues`, on the predictors
+    from the rates): each sample's Newton from ``xb``, then the rates, the bias and the
+    accelerations of all samples at once; the same poses and rates as the per-sample loop.
+    None when a sample does not continue (the per-sample loop decides)."""
+    n = st.t.size
+    names = [c.name for c in robot.pose_spec.independent]
+    ind_i, dep_i = list(spec.ind_index), list(spec.dep_index)
+    poses, evs = [], []
+    x_all = np.empty((n, spec.n_x))
+    for k in range(n):
+        tk = float(st.t[k])
+        ind, values = _validated(robot, names, X[k], tk, check_range)
+        if k == 0:  # the first pose as the per-sample loop solves it (its branch)
+            pose, x, ev = _solved(robot, spec, ind, values, tk, check_range, None)
+        else:
+            got = _newton(spec, ind, xb[k]) if np.all(np.isfinite(xb[k])) else None
+            if got is None:
+                return None
+            x, ev = got
+            pose = _pose_at(spec, ind, values, x, ev, tk)
+        poses.append(pose)
+        evs.append(ev)
+        x_all[k] = x
+    nd = spec.n_dep
+    Jx = np.stack([ev.Jx(spec) for ev in evs])
+    Jc = np.stack([ev.J6[:, ind_i] for ev in evs])
+    xd = -_solve_lin_batch(Jx, np.einsum("nij,nj->ni", Jc, Xd))
+    C6, C6d, C6dd = np.empty((n, 6)), np.empty((n, 6)), np.empty((n, 6))
+    C6[:, ind_i], C6[:, dep_i] = X, x_all[:, :nd]
+    C6d[:, ind_i], C6d[:, dep_i] = Xd, xd[:, :nd]
+    R_P = np.stack([ev.R for ev in evs])
+    g = _bias_batch(spec, R_P, C6, C6d, x_all[:, nd:], xd[:, nd:], evs)
+    xdd = -_solve_lin_batch(Jx, np.einsum("nij,nj->ni", Jc, Xdd) + g)
+    C6dd[:, ind_i], C6dd[:, dep_i] = Xdd, xdd[:, :nd]
+    h = np.diff(np.asarray(st.t, dtype=float))[:, None]
+    pred = x_all[:-1] + h * xd[:-1] + 0.5 * h * h * xdd[:-1]
+    if not all(_continues(xb[k], x_all[k - 1], pred[k - 1]) for k in range(1, n)):
+        return None
+    return _bodies(robot, spec, st, poses, R_P, C6, C6d, C6dd, x_all[:, nd:], xd[:, nd:],
+                   xdd[:, nd:])
+
+
 def _at_time(err: KinematicsError, t: float) -> KinematicsError:
     msg = str(err).split("\n")[0]
     if err.limb is not None and msg.startswith(f"limb {err.limb!r}: "):
@@ -384,14 +514,15 @@ def rigid_motion(robot, trajectory: Trajectory, t, *, check_range: bool = True,
     # every sample's loop closure at once; each one still starts from the previous sample
     # (its predictor) unless the batched solution continues that sample's branch
     xb = _batch_x(robot, X) if initial is None and n > 2 else None
+    if xb is not None:
+        got = _batched(robot, spec, st, X, Xd, Xdd, xb, check_range)
+        if got is not None:
+            return got
     R_P = np.zeros((n, 3, 3))
     Q, Qd, Qdd = np.zeros((n, nq)), np.zeros((n, nq)), np.zeros((n, nq))
     for k in range(n):
         tk = float(st.t[k])
-        try:
-            ind, values = validate_coords(robot, dict(zip(names, X[k])), check_range)
-        except KinematicsError as err:
-            raise _at_time(err, tk) from None
+        ind, values = _validated(robot, names, X[k], tk, check_range)
         got = None
         if x_prev is not None:
             h = tk - float(st.t[k - 1])
@@ -401,20 +532,9 @@ def rigid_motion(robot, trajectory: Trajectory, t, *, check_range: bool = True,
             got = _newton(spec, ind, start)
         if got is not None:
             x, ev = got
-            try:  # a closed loop can still leave a telescopic joint's stroke
-                pose = _build_pose(spec, ind, values, x, ev)
-            except KinematicsError as err:
-                raise _at_time(err, tk) from None
+            pose = _pose_at(spec, ind, values, x, ev, tk)
         else:
-            try:
-                pose = solve_pose(robot, values, check_range=check_range, initial=prev)
-            except KinematicsError:
-                try:
-                    pose = solve_pose(robot, values, check_range=check_range)
-                except KinematicsError as err:
-                    raise _at_time(err, tk) from None
-            x = _x_from_pose(spec, pose)
-            ev = evaluate(spec, coords6(spec, ind, x), x[spec.n_dep:], jac=True)
+            pose, x, ev = _solved(robot, spec, ind, values, tk, check_range, prev)
         poses.append(pose)
         prev = pose
         Jx, Jc = ev.Jx(spec), ev.J6[:, ind_i]
@@ -428,7 +548,12 @@ def rigid_motion(robot, trajectory: Trajectory, t, *, check_range: bool = True,
         x_prev, xd_prev, xdd_prev = x, xd, xdd
         R_P[k] = ev.R
         Q[k], Qd[k], Qdd[k] = x[spec.n_dep:], xd[spec.n_dep:], xdd[spec.n_dep:]
-    # every body's motion at all samples at once, from the joint values, rates, accelerations
+    return _bodies(robot, spec, st, poses, R_P, C6, C6d, C6dd, Q, Qd, Qdd)
+
+
+def _bodies(robot, spec, st, poses, R_P, C6, C6d, C6dd, Q, Qd, Qdd) -> RigidMotion:
+    """The RigidMotion of the solved samples: every body's motion at all samples at once from
+    the platform's coordinates and the joint values, rates and accelerations (n, n_q)."""
     conv = robot.pose_spec.convention
     E = euler_rate_matrix(conv, C6[:, 3:])
     wP = np.einsum("nij,nj->ni", E, C6d[:, 3:])
@@ -439,7 +564,7 @@ def rigid_motion(robot, trajectory: Trajectory, t, *, check_range: bool = True,
     for ls in spec.limbs:
         q0 = ls.x_offset - spec.n_dep
         sl = slice(q0, q0 + ls.n_vars)
-        frames = _limb_recursion_batch(ls, Q[:, sl], Qd[:, sl], Qdd[:, sl])
+        frames, _ = _limb_recursion_batch(ls, Q[:, sl], Qd[:, sl], Qdd[:, sl])
         for js in ls.joints[:-1]:
             if js.n_vars:
                 o = q0 + js.offset
