@@ -140,7 +140,7 @@ def _status_reference(robot, grid_names, ind):
 
 @pytest.mark.parametrize("method", ["batched", "loop"])
 def test_sweep_marks_joint_limits_like_the_single_pose_check(method):
-    """Sprint Z3 (pose-invariant limbs: the lane path) with a stroke and an S cone that cut
+    """Sprint Z3 (pose-invariant limbs, the lane loop closure) with a stroke and an S cone that cut
     through the working plane: status 3 exactly where robot.pose refuses, the joint named."""
     z3 = pk.load_robot("robots/sprint_z3.yaml")
     z3 = with_limits(with_limits(z3, "limb2.P", limits=((0.05, 0.40),)), "limb3.S", cone=np.radians(40))

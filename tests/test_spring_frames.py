@@ -24,7 +24,6 @@ import pkm_ked as pk
 from pkm_ked.cli import app
 from pkm_ked.errors import ModelError
 from pkm_ked.rotations import rot_axis
-from pkm_ked.solvers.sweep import fastcore
 from pkm_ked.solvers.sweep.core import make_plan, solve_chunk
 
 from sweep_helpers import loop_differences, random_ind
@@ -180,8 +179,8 @@ def _z3_split() -> str:
     return Z3.replace(old, "          spring_frame: {translations: parent, rotations: limb}\n")
 
 
-def test_split_frames_on_the_lane_path_equal_single_pose_and_the_isotropic_reading():
-    """The Sprint Z3's limbs are pose-invariant (the lane kernel, fastcore). Its R joints'
+def test_split_frames_of_invariant_limbs_equal_single_pose_and_the_isotropic_reading():
+    """The Sprint Z3's limbs are pose-invariant (condensed once, rotated per pose). Its R joints'
     radial springs are equal (ty = tz = 330 N/um), so the same springs in the parent frame
     (turned about the R axis x by q) give the same stiffness: the displacements and base-frame
     reactions equal the file's; the joint-frame forces are the parent-frame components."""
@@ -189,7 +188,7 @@ def test_split_frames_on_the_lane_path_equal_single_pose_and_the_isotropic_readi
     ind = random_ind(split, 12, 7)
     outputs = ("displacement", "reactions", "stiffness")
     plan = make_plan(split, outputs, 6)
-    assert fastcore.applicable(plan)
+    assert all(lp.invariant for lp in plan.limbs)
     out = solve_chunk(plan, ind)
     assert np.all(out["status"] == 0)
     w = loop_differences(split, plan, out, ind)

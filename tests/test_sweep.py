@@ -61,8 +61,8 @@ def test_batched_equals_loop_polishing(polish):
 @pytest.mark.slow
 @pytest.mark.parametrize("name,n", [("z3", 1000), ("polish", 1000)])
 def test_batched_equals_loop_1000(name, n, request):
-    """1,000 random reachable poses of each robot: the Sprint Z3 takes the fast,
-    condense-once lane path; the polishing robot's limbs are re-condensed per pose."""
+    """1,000 random reachable poses of each robot: the Sprint Z3's limbs are condensed once;
+    the polishing robot's are re-condensed per pose."""
     robot = request.getfixturevalue(name)
     w = _compare(robot, n, 31, with_modes=False)
     assert w["u"] <= REL and w["r"] <= REL and w["K"] <= REL, w
@@ -222,8 +222,8 @@ def test_lane_kinematics_equals_stacked(name, request, monkeypatch):
 
 
 def test_lane_chunk_equals_stacked(z3, monkeypatch):
-    """The lane chunk solve (statics, stiffness, frequencies) against the generic stacked one,
-    unreachable poses included."""
+    """The chunk solve (statics, stiffness, frequencies) on the lane loop closure against the
+    generic stacked one, unreachable poses included."""
     from pkm_ked.solvers.sweep import fastkin
 
     ind = np.vstack([random_ind(z3, 300, 43), [[0.3, np.radians(170.0), 0.875]]])

@@ -291,21 +291,84 @@ def _platform_load_mass(robot, bp: BatchPoses, g: np.ndarray):
     return F, M
 
 
-def _block_rot(R: np.ndarray) -> np.ndarray:
-    T = np.zeros(R.shape[:-2] + (6, 6))
-    T[..., :3, :3] = R
-    T[..., 3:, 3:] = R
-    return T
+_COND = ("K_w", "f0", "H", "E", "M_bb", "omega2", "M_eb")
 
 
-def _interface_maps(bp: BatchPoses, k: int) -> tuple[np.ndarray, np.ndarray]:
-    """P (N, 6, 6) with w = P u_ref, and R_L (N, 3, 3)."""
-    bl = bp.limbs[k]
-    R_L = bl.R_limb
-    B = bl.p_child[:, -1]
-    A = np.broadcast_to(np.eye(6), (bp.n, 6, 6)).copy()
-    A[:, :3, 3:] = -hat_b(B - bp.p_ref)
-    return np.swapaxes(_block_rot(R_L), -1, -2) @ A, R_L
+def _broadcast(c: LimbCondensed, N: int) -> dict:
+    """A pose-invariant limb's condensation as per-pose (N, ...) read-only views."""
+    return {n: np.broadcast_to(getattr(c, n), (N,) + getattr(c, n).shape) for n in _COND}
+
+
+def _tables(plan: SweepPlan, cond: list, N: int):
+    """The limbs' condensed data as the kernel's stacked tables (see :mod:`.platform_kernel`):
+    a pose-invariant limb (``cond`` entry None) contributes one row, a re-condensed one N."""
+    K_w, f0, H, E, row0, step, jrow0, jn = [], [], [], [], [], [], [], []
+    r = q = 0
+    for lp, c in zip(plan.limbs, cond):
+        if c is None:
+            lc = lp.condensed
+            K_w.append(lc.K_w[None])
+            f0.append(lc.f0[None])
+            H.append(lc.H)
+            E.append(lc.E)
+            m, n_l = 1, lc.H.shape[0]
+        else:
+            K_w.append(c["K_w"])
+            f0.append(c["f0"])
+            n_l = c["H"].shape[1]
+            H.append(c["H"].reshape(-1, 6, 6))
+            E.append(c["E"].reshape(-1, 6, 3))
+            m = N
+        row0.append(r)
+        jrow0.append(q)
+        step.append(0 if m == 1 else 1)
+        jn.append(n_l)
+        r += m
+        q += m * n_l
+    cat = lambda a: np.ascontiguousarray(np.concatenate(a), dtype=float)  # noqa: E731
+    ints = lambda a: np.array(a, np.int64)  # noqa: E731
+    return cat(K_w), cat(f0), cat(H), cat(E), ints(row0), ints(step), ints(jrow0), ints(jn)
+
+
+def _platform(plan: SweepPlan, bp: BatchPoses, cond: list, F_p: np.ndarray, status: np.ndarray):
+    """K (N, 6, 6), u (N, 6), P (N, n_limbs, 6, 6; with frequencies only), reactions in the base and spring frames
+    (N, n_joints, 6; None if not asked for) by the compiled kernel
+    (:func:`.platform_kernel.platform_solve`); the poses whose K fails the
+    positive-definiteness test get status 2 (in place) and NaN."""
+    from .platform_kernel import platform_solve
+
+    N = bp.n
+    limbs = [bp.limbs[lp.index] for lp in plan.limbs]
+    c64 = lambda a: np.ascontiguousarray(a, dtype=float)  # noqa: E731
+    R_L = c64(np.stack([bl.R_limb for bl in limbs], axis=1))
+    B = c64(np.stack([bl.p_child[:, -1] for bl in limbs], axis=1))
+    nj = len(plan.joint_keys)
+    reactions = "reactions" in plan.outputs
+    if reactions:
+        R_s = c64(np.concatenate([bl.R_spring for bl in limbs], axis=1))
+        R_sr = c64(np.concatenate([bl.R_spring_rot for bl in limbs], axis=1))
+        rb, rj = np.empty((N, nj, 6)), np.empty((N, nj, 6))
+    else:  # not read by the kernel
+        R_s = R_sr = np.zeros((N, 0, 3, 3))
+        rb = rj = np.zeros((N, 0, 6))
+    K, u = np.empty((N, 6, 6)), np.empty((N, 6))
+    keep_P = "frequencies" in plan.outputs
+    P = np.empty((N if keep_P else 0, len(limbs), 6, 6))
+    amb = np.empty(N, np.bool_)
+    st = np.ascontiguousarray(status, dtype=np.int8)
+    platform_solve(st, c64(bp.p_ref), R_L, B, c64(plan.gravity), c64(F_p), *_tables(plan, cond, N),
+                   R_s, R_sr, float(_tol.zero_eigenvalue_rel), reactions, keep_P, K, u, P, rb, rj, amb)
+    status[:] = st
+    amb = np.flatnonzero(amb)
+    if amb.size:  # between the two LDL^T bounds: the eigenvalue test itself decides
+        bad = amb[~_spd_ok(K[amb])]
+        status[bad] = 2
+        for a in (K, u, P, rb, rj):
+            if a.shape[0]:
+                a[bad] = np.nan
+    if not reactions:
+        rb = rj = None
+    return K, u, P, rb, rj
 
 
 def _spd_ok(K: np.ndarray) -> np.ndarray:
@@ -386,10 +449,6 @@ def solve_chunk(plan: SweepPlan, ind: np.ndarray) -> dict:
     ``status`` (N,) int8 (index into :data:`STATUS`), ``coords`` (N, 6), ``displacement``
     (N, 6), ``stiffness`` (N, 6, 6), ``reaction_base`` / ``reaction_joint`` (N, n_joints, 6),
     ``frequencies`` (N, n_modes) — those asked for in ``plan.outputs``."""
-    from . import fastcore
-
-    if fastcore.applicable(plan):
-        return fastcore.solve_chunk_lanes(plan, ind)
     bp = solve_batch(plan.robot, ind)
     status = np.where(bp.reached, 0, 1).astype(np.int8)
     status[(status == 0) & ~(bp.rcond >= _tol.singular_rcond)] = 2
@@ -454,83 +513,40 @@ def solve_posed(plan: SweepPlan, bp: BatchPoses, status: np.ndarray, limit_joint
     ok = status == 0
     if not ok.any():  # nothing to assemble (and no condensation to take shapes from)
         return _nothing_solved(plan, bp, status, limit_joint)
-    cond, P, RL = [], [], []
+    cond = []
     for lp in plan.limbs:
-        Pl, R_L = _interface_maps(bp, lp.index)
-        P.append(Pl)
-        RL.append(R_L)
         if lp.invariant:
-            c = lp.condensed
-            cond.append({n: np.broadcast_to(getattr(c, n), (N,) + getattr(c, n).shape)
-                         for n in ("K_w", "f0", "H", "E", "M_bb", "omega2", "M_eb")})
-        else:
-            c, failed = _recondensed(plan, lp, bp, ok)
-            if failed.size:
-                status[failed] = 2
-                ok = status == 0
-            if c is None:  # no pose of the chunk condensed: NaN data of the right shapes
-                nj = len(robot.limbs[lp.index].joints)
-                c = {"K_w": np.full((N, 6, 6), np.nan), "f0": np.full((N, 6, 3), np.nan),
-                     "H": np.full((N, nj, 6, 6), np.nan), "E": np.full((N, nj, 6, 3), np.nan),
-                     "M_bb": np.full((N, 6, 6), np.nan), "omega2": np.zeros((N, 0)),
-                     "M_eb": np.zeros((N, 0, 6))}
-                status[ok] = 2
-                ok = status == 0
-            cond.append(c)
-    g = plan.gravity
-    F_p, M_p = _platform_load_mass(robot, bp, g)
-    K = np.zeros((N, 6, 6))
-    F = F_p.copy()
-    gl = []
-    for Pl, R_L, c in zip(P, RL, cond):
-        Pt = np.swapaxes(Pl, -1, -2)
-        K += Pt @ c["K_w"] @ Pl
-        g_l = np.einsum("nji,j->ni", R_L, g)
-        gl.append(g_l)
-        F -= np.einsum("nij,njk,nk->ni", Pt, c["f0"], g_l)
-    K = 0.5 * (K + np.swapaxes(K, -1, -2))
-    spd = np.zeros(N, bool)
-    if ok.any():
-        spd[ok] = _spd_ok(K[ok])
-    status[ok & ~spd] = 2
+            cond.append(None)  # the plan's condensation, the same for every pose
+            continue
+        c, failed = _recondensed(plan, lp, bp, ok)
+        if failed.size:
+            status[failed] = 2
+            ok = status == 0
+        if c is None:  # no pose of the chunk condensed: NaN data of the right shapes
+            nj = len(robot.limbs[lp.index].joints)
+            c = {"K_w": np.full((N, 6, 6), np.nan), "f0": np.full((N, 6, 3), np.nan),
+                 "H": np.full((N, nj, 6, 6), np.nan), "E": np.full((N, nj, 6, 3), np.nan),
+                 "M_bb": np.full((N, 6, 6), np.nan), "omega2": np.zeros((N, 0)),
+                 "M_eb": np.zeros((N, 0, 6))}
+            status[ok] = 2
+            ok = status == 0
+        cond.append(c)
+    F_p, M_p = _platform_load_mass(robot, bp, plan.gravity)
+    K, u, P, rb, rj = _platform(plan, bp, cond, F_p, status)
     ok = status == 0
     rows = np.flatnonzero(ok)
     out = base_outputs(bp, status, limit_joint)
-    u = np.full((N, 6), np.nan)
-    if rows.size:
-        u[rows] = np.linalg.solve(K[rows], F[rows][..., None])[..., 0]
     if "displacement" in plan.outputs:
         out["displacement"] = u
     if "stiffness" in plan.outputs:
-        Kout = np.full((N, 6, 6), np.nan)
-        Kout[rows] = K[rows]
-        out["stiffness"] = Kout
+        out["stiffness"] = K
     if "reactions" in plan.outputs:
-        nj = len(plan.joint_keys)
-        rb = np.full((N, nj, 6), np.nan)
-        rj = np.full((N, nj, 6), np.nan)
-        j0 = 0
-        for lp, Pl, R_L, c, g_l in zip(plan.limbs, P, RL, cond, gl):
-            bl = bp.limbs[lp.index]
-            n_l = len(robot.limbs[lp.index].joints)
-            if rows.size:
-                w = np.einsum("nij,nj->ni", Pl[rows], u[rows])
-                loc = (np.einsum("nkij,nj->nki", c["H"][rows], w)
-                       + np.einsum("nkij,nj->nki", c["E"][rows], g_l[rows]))  # (Nr, n_l, 6)
-                Rr = R_L[rows]
-                base = np.concatenate([np.einsum("nij,nkj->nki", Rr, loc[..., :3]),
-                                       np.einsum("nij,nkj->nki", Rr, loc[..., 3:])], axis=-1)
-                Rs, Rs_rot = bl.R_spring[rows], bl.R_spring_rot[rows]  # (Nr, n_l, 3, 3)
-                joint = np.concatenate([np.einsum("nkji,nkj->nki", Rs, base[..., :3]),
-                                        np.einsum("nkji,nkj->nki", Rs_rot, base[..., 3:])], axis=-1)
-                rb[rows, j0:j0 + n_l] = base
-                rj[rows, j0:j0 + n_l] = joint
-            j0 += n_l
         out["reaction_base"] = rb
         out["reaction_joint"] = rj
     if "frequencies" in plan.outputs:
         f = np.full((N, plan.n_modes), np.nan)
-        f[rows] = _frequencies(plan, K, M_p, P, cond, rows)
+        data = [_broadcast(lp.condensed, N) if c is None else c for lp, c in zip(plan.limbs, cond)]
+        f[rows] = _frequencies(plan, K, M_p, [P[:, l] for l in range(len(data))], data, rows)
         out["frequencies"] = f
     return out
 
