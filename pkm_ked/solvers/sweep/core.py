@@ -299,42 +299,25 @@ def _broadcast(c: LimbCondensed, N: int) -> dict:
     return {n: np.broadcast_to(getattr(c, n), (N,) + getattr(c, n).shape) for n in _COND}
 
 
-def _tables(plan: SweepPlan, cond: list, N: int):
+def _tables(plan: SweepPlan, cond: list):
     """The limbs' condensed data as the kernel's stacked tables (see :mod:`.platform_kernel`):
     a pose-invariant limb (``cond`` entry None) contributes one row, a re-condensed one N."""
-    K_w, f0, H, E, row0, step, jrow0, jn = [], [], [], [], [], [], [], []
-    r = q = 0
-    for lp, c in zip(plan.limbs, cond):
-        if c is None:
-            lc = lp.condensed
-            K_w.append(lc.K_w[None])
-            f0.append(lc.f0[None])
-            H.append(lc.H)
-            E.append(lc.E)
-            m, n_l = 1, lc.H.shape[0]
-        else:
-            K_w.append(c["K_w"])
-            f0.append(c["f0"])
-            n_l = c["H"].shape[1]
-            H.append(c["H"].reshape(-1, 6, 6))
-            E.append(c["E"].reshape(-1, 6, 3))
-            m = N
-        row0.append(r)
-        jrow0.append(q)
-        step.append(0 if m == 1 else 1)
-        jn.append(n_l)
-        r += m
-        q += m * n_l
-    cat = lambda a: np.ascontiguousarray(np.concatenate(a), dtype=float)  # noqa: E731
-    ints = lambda a: np.array(a, np.int64)  # noqa: E731
-    return cat(K_w), cat(f0), cat(H), cat(E), ints(row0), ints(step), ints(jrow0), ints(jn)
+    data = [{n: getattr(lp.condensed, n)[None] for n in ("K_w", "f0", "H", "E")} if c is None else c
+            for lp, c in zip(plan.limbs, cond)]
+    m = np.array([c["K_w"].shape[0] for c in data])  # rows: 1 or N
+    n_l = np.array([c["H"].shape[1] for c in data])
+    cat = lambda k, s: np.ascontiguousarray(np.concatenate([c[k].reshape(s) for c in data]), float)  # noqa: E731
+    row0 = np.concatenate([[0], np.cumsum(m)[:-1]])
+    jrow0 = np.concatenate([[0], np.cumsum(m * n_l)[:-1]])
+    return (cat("K_w", (-1, 6, 6)), cat("f0", (-1, 6, 3)), cat("H", (-1, 6, 6)), cat("E", (-1, 6, 3)),
+            *(np.asarray(a, np.int64) for a in (row0, (m > 1), jrow0, n_l)))
 
 
 def _platform(plan: SweepPlan, bp: BatchPoses, cond: list, F_p: np.ndarray, status: np.ndarray):
-    """K (N, 6, 6), u (N, 6), P (N, n_limbs, 6, 6; with frequencies only), reactions in the base and spring frames
-    (N, n_joints, 6; None if not asked for) by the compiled kernel
+    """K (N, 6, 6), u (N, 6), P (N, n_limbs, 6, 6; with frequencies only), reactions in the
+    base and spring frames (N, n_joints, 6; None if not asked for) by the compiled kernel
     (:func:`.platform_kernel.platform_solve`); the poses whose K fails the
-    positive-definiteness test get status 2 (in place) and NaN."""
+    positive-definiteness test get status 2 (in place); every pose not ok is NaN."""
     from .platform_kernel import platform_solve
 
     N = bp.n
@@ -355,17 +338,18 @@ def _platform(plan: SweepPlan, bp: BatchPoses, cond: list, F_p: np.ndarray, stat
     keep_P = "frequencies" in plan.outputs
     P = np.empty((N if keep_P else 0, len(limbs), 6, 6))
     amb = np.empty(N, np.bool_)
-    st = np.ascontiguousarray(status, dtype=np.int8)
-    platform_solve(st, c64(bp.p_ref), R_L, B, c64(plan.gravity), c64(F_p), *_tables(plan, cond, N),
-                   R_s, R_sr, float(_tol.zero_eigenvalue_rel), reactions, keep_P, K, u, P, rb, rj, amb)
-    status[:] = st
+    st = np.array(status, np.int8)
+    # fresh writable copies: a read-only array would be another compiled signature
+    platform_solve(st, np.array(bp.p_ref, float), R_L, B, np.array(plan.gravity, float), c64(F_p),
+                   *_tables(plan, cond), R_s, R_sr, float(_tol.zero_eigenvalue_rel), reactions, keep_P,
+                   K, u, P, rb, rj, amb)
     amb = np.flatnonzero(amb)
     if amb.size:  # between the two LDL^T bounds: the eigenvalue test itself decides
-        bad = amb[~_spd_ok(K[amb])]
-        status[bad] = 2
-        for a in (K, u, P, rb, rj):
-            if a.shape[0]:
-                a[bad] = np.nan
+        st[amb[~_spd_ok(K[amb])]] = 2
+    status[:] = st
+    for a in (K, u, P, rb, rj):
+        if a.shape[0]:
+            a[status != 0] = np.nan
     if not reactions:
         rb = rj = None
     return K, u, P, rb, rj

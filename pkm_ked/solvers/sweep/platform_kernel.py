@@ -60,7 +60,8 @@ def platform_solve(status, p_ref, R_L, B, g, F_p, K_tab, f0_tab, H_tab, E_tab, r
                    R_spring, R_spring_rot, eps, reactions, keep_P, K, u, P, r_base, r_joint, ambiguous):
     """Fill K (N, 6, 6), u (N, 6), P (N, n_limbs, 6, 6), r_base / r_joint (N, n_joints, 6)
     and ambiguous (N,) bool for the poses of ``status`` (N,) int8 == 0 (see the module doc);
-    a pose whose K fails the test gets status 2. Outputs of other poses are NaN.
+    a pose whose K fails the test gets status 2. The outputs of poses whose status is not 0
+    are left as given.
 
     Inputs: p_ref (N, 3) m, R_L (N, n_limbs, 3, 3) limb frames, B (N, n_limbs, 3) m the
     limbs' platform joint centres, g (3,) m/s^2, F_p (N, 6) the platform's load at p_ref
@@ -84,103 +85,88 @@ def platform_solve(status, p_ref, R_L, B, g, F_p, K_tab, f0_tab, H_tab, E_tab, r
     loc = np.empty(6)
     base = np.empty(6)
     gl = np.empty((nl, 3))
-    nan = np.nan
     for i in range(N):
         ambiguous[i] = False
-        if status[i] == 0:
+        if status[i] != 0:
+            continue
+        for a in range(6):
+            Fi[a] = F_p[i, a]
+            for b in range(6):
+                Ki[a, b] = 0.0
+        for l in range(nl):
+            r = row0[l] + step[l] * i
+            d0 = B[i, l, 0] - p_ref[i, 0]
+            d1 = B[i, l, 1] - p_ref[i, 1]
+            d2 = B[i, l, 2] - p_ref[i, 2]
+            # P = [[R^T, -R^T hat(d)], [0, R^T]]; row a of R^T hat(d) is (R[:, a] x ...)
+            Pl = Pa[l]
+            for a in range(3):
+                r0 = R_L[i, l, 0, a]
+                r1 = R_L[i, l, 1, a]
+                r2 = R_L[i, l, 2, a]
+                Pl[a, 0] = r0
+                Pl[a, 1] = r1
+                Pl[a, 2] = r2
+                # (R^T hat(d))[a, :] = [r1 d2 - r2 d1, r2 d0 - r0 d2, r0 d1 - r1 d0]
+                Pl[a, 3] = -(r1 * d2 - r2 * d1)
+                Pl[a, 4] = -(r2 * d0 - r0 * d2)
+                Pl[a, 5] = -(r0 * d1 - r1 * d0)
+                for b in range(3):
+                    Pl[3 + a, b] = 0.0
+                    Pl[3 + a, 3 + b] = R_L[i, l, b, a]
+            if keep_P:
+                for a in range(6):
+                    for b in range(6):
+                        P[i, l, a, b] = Pl[a, b]
+            # K += P^T (K_w P)
             for a in range(6):
-                Fi[a] = F_p[i, a]
                 for b in range(6):
-                    Ki[a, b] = 0.0
-            for l in range(nl):
-                r = row0[l] + step[l] * i
-                d0 = B[i, l, 0] - p_ref[i, 0]
-                d1 = B[i, l, 1] - p_ref[i, 1]
-                d2 = B[i, l, 2] - p_ref[i, 2]
-                # P = [[R^T, -R^T hat(d)], [0, R^T]]; row a of R^T hat(d) is (R[:, a] x ...)
-                Pl = Pa[l]
-                for a in range(3):
-                    r0 = R_L[i, l, 0, a]
-                    r1 = R_L[i, l, 1, a]
-                    r2 = R_L[i, l, 2, a]
-                    Pl[a, 0] = r0
-                    Pl[a, 1] = r1
-                    Pl[a, 2] = r2
-                    # (R^T hat(d))[a, :] = [r1 d2 - r2 d1, r2 d0 - r0 d2, r0 d1 - r1 d0]
-                    Pl[a, 3] = -(r1 * d2 - r2 * d1)
-                    Pl[a, 4] = -(r2 * d0 - r0 * d2)
-                    Pl[a, 5] = -(r0 * d1 - r1 * d0)
-                    for b in range(3):
-                        Pl[3 + a, b] = 0.0
-                        Pl[3 + a, 3 + b] = R_L[i, l, b, a]
-                if keep_P:
-                    for a in range(6):
-                        for b in range(6):
-                            P[i, l, a, b] = Pl[a, b]
-                # K += P^T (K_w P)
-                for a in range(6):
-                    for b in range(6):
-                        acc = 0.0
-                        for c in range(6):
-                            acc += K_tab[r, a, c] * Pl[c, b]
-                        KP[a, b] = acc
-                for a in range(6):
-                    for b in range(6):
-                        acc = 0.0
-                        for c in range(6):
-                            acc += Pl[c, a] * KP[c, b]
-                        Ki[a, b] += acc
-                # F -= P^T f0 g_l, g_l = R_L^T g
-                for a in range(3):
-                    gl[l, a] = R_L[i, l, 0, a] * g[0] + R_L[i, l, 1, a] * g[1] + R_L[i, l, 2, a] * g[2]
-                for a in range(6):
-                    v[a] = f0_tab[r, a, 0] * gl[l, 0] + f0_tab[r, a, 1] * gl[l, 1] + f0_tab[r, a, 2] * gl[l, 2]
-                for a in range(6):
                     acc = 0.0
                     for c in range(6):
-                        acc += Pl[c, a] * v[c]
-                    Fi[a] -= acc
+                        acc += K_tab[r, a, c] * Pl[c, b]
+                    KP[a, b] = acc
             for a in range(6):
-                for b in range(a + 1):
-                    h = 0.5 * (Ki[a, b] + Ki[b, a])
-                    Ki[a, b] = h
-                    Ki[b, a] = h
-            # the positive-definiteness test (module doc)
-            good = True
+                for b in range(6):
+                    acc = 0.0
+                    for c in range(6):
+                        acc += Pl[c, a] * KP[c, b]
+                    Ki[a, b] += acc
+            # F -= P^T f0 g_l, g_l = R_L^T g
+            for a in range(3):
+                gl[l, a] = R_L[i, l, 0, a] * g[0] + R_L[i, l, 1, a] * g[1] + R_L[i, l, 2, a] * g[2]
             for a in range(6):
-                if not Ki[a, a] > 0.0:
+                v[a] = f0_tab[r, a, 0] * gl[l, 0] + f0_tab[r, a, 1] * gl[l, 1] + f0_tab[r, a, 2] * gl[l, 2]
+            for a in range(6):
+                acc = 0.0
+                for c in range(6):
+                    acc += Pl[c, a] * v[c]
+                Fi[a] -= acc
+        for a in range(6):
+            for b in range(a + 1):
+                h = 0.5 * (Ki[a, b] + Ki[b, a])
+                Ki[a, b] = h
+                Ki[b, a] = h
+        # the positive-definiteness test (module doc)
+        good = True
+        for a in range(6):
+            if not Ki[a, a] > 0.0:
+                good = False
+            for b in range(6):
+                if not np.isfinite(Ki[a, b]):
                     good = False
-                for b in range(6):
-                    if not np.isfinite(Ki[a, b]):
-                        good = False
-            if good:
-                for a in range(6):
-                    s[a] = 1.0 / np.sqrt(Ki[a, a])
-                for a in range(6):
-                    for b in range(6):
-                        S[a, b] = Ki[a, b] * (s[a] * s[b])
-                if not _ldl_positive(S, 6.0 * eps, A):
-                    if _ldl_positive(S, eps, A):
-                        ambiguous[i] = True
-                    else:
-                        good = False
-            if not good:
-                status[i] = 2
-        if status[i] != 0:
+        if good:
             for a in range(6):
-                u[i, a] = nan
+                s[a] = 1.0 / np.sqrt(Ki[a, a])
+            for a in range(6):
                 for b in range(6):
-                    K[i, a, b] = nan
-            if keep_P:
-                for l in range(nl):
-                    for a in range(6):
-                        for b in range(6):
-                            P[i, l, a, b] = nan
-            if reactions:
-                for k in range(r_base.shape[1]):
-                    for a in range(6):
-                        r_base[i, k, a] = nan
-                        r_joint[i, k, a] = nan
+                    S[a, b] = Ki[a, b] * (s[a] * s[b])
+            if not _ldl_positive(S, 6.0 * eps, A):
+                if _ldl_positive(S, eps, A):
+                    ambiguous[i] = True
+                else:
+                    good = False
+        if not good:
+            status[i] = 2
             continue
         # K u = F: Cholesky K = L L^T (K passed the test above)
         for a in range(6):
