@@ -81,6 +81,9 @@ class SweepPlan:
     notes: list = field(default_factory=list)
     #: mark poses outside a joint limit (status ``joint_limit``)
     check_limits: bool = True
+    #: the platform kernel's tables of the limbs' condensations when all are pose-invariant
+    #: (:func:`_tables`; None: built per chunk)
+    tables: tuple | None = None
 
 
 def reference_poses(robot, n: int = 3):
@@ -123,14 +126,15 @@ def make_plan(robot, outputs=OUTPUTS, n_modes: int = 6, *, modal: str = "full",
     key = (id(robot), modal, cb_modes, invariance)
     hit = _PLAN_CACHE.get(key)
     if hit is not None and hit[0]() is robot:
-        limbs, notes = hit[1]
+        limbs, notes, tables = hit[1]
     else:
         limbs, notes = _plan_limbs(robot, modal, cb_modes, invariance)
-        _PLAN_CACHE[key] = (weakref.ref(robot), (limbs, notes))
+        tables = _tables(limbs, [None] * len(limbs)) if all(lp.invariant for lp in limbs) else None
+        _PLAN_CACHE[key] = (weakref.ref(robot), (limbs, notes, tables))
     keys = tuple(j.key for limb in robot.limbs for j in limb.joints)
     return SweepPlan(robot=robot, limbs=list(limbs), outputs=outputs, n_modes=int(n_modes), joint_keys=keys,
                      gravity=np.asarray(robot.gravity, float), modal=modal, cb_modes=cb_modes,
-                     notes=list(notes))
+                     notes=list(notes), tables=tables)
 
 
 #: the limbs' plans per (robot object, modal, cb_modes, invariance): Robots are immutable
@@ -299,11 +303,12 @@ def _broadcast(c: LimbCondensed, N: int) -> dict:
     return {n: np.broadcast_to(getattr(c, n), (N,) + getattr(c, n).shape) for n in _COND}
 
 
-def _tables(plan: SweepPlan, cond: list):
-    """The limbs' condensed data as the kernel's stacked tables (see :mod:`.platform_kernel`):
-    a pose-invariant limb (``cond`` entry None) contributes one row, a re-condensed one N."""
+def _tables(limbs: list, cond: list):
+    """The condensed data of the limbs (their :class:`LimbPlan`) as the platform kernel's
+    stacked tables (see :mod:`.platform_kernel`): a pose-invariant limb (``cond`` entry None)
+    contributes one row, a re-condensed one a row per pose."""
     data = [{n: getattr(lp.condensed, n)[None] for n in ("K_w", "f0", "H", "E")} if c is None else c
-            for lp, c in zip(plan.limbs, cond)]
+            for lp, c in zip(limbs, cond)]
     m = np.array([c["K_w"].shape[0] for c in data])  # rows: 1 or N
     n_l = np.array([c["H"].shape[1] for c in data])
     cat = lambda k, s: np.ascontiguousarray(np.concatenate([c[k].reshape(s) for c in data]), float)  # noqa: E731
@@ -313,36 +318,34 @@ def _tables(plan: SweepPlan, cond: list):
             *(np.asarray(a, np.int64) for a in (row0, (m > 1), jrow0, n_l)))
 
 
-def _platform(plan: SweepPlan, bp: BatchPoses, cond: list, F_p: np.ndarray, status: np.ndarray):
+def _platform(plan: SweepPlan, bp: BatchPoses, cond: list, status: np.ndarray):
     """K (N, 6, 6), u (N, 6), P (N, n_limbs, 6, 6; with frequencies only), reactions in the
     base and spring frames (N, n_joints, 6; None if not asked for) by the compiled kernel
     (:func:`.platform_kernel.platform_solve`); the poses whose K fails the
     positive-definiteness test get status 2 (in place); every pose not ok is NaN."""
     from .platform_kernel import platform_solve
 
-    N = bp.n
+    N, robot = bp.n, plan.robot
     limbs = [bp.limbs[lp.index] for lp in plan.limbs]
-    c64 = lambda a: np.ascontiguousarray(a, dtype=float)  # noqa: E731
-    R_L = c64(np.stack([bl.R_limb for bl in limbs], axis=1))
-    B = c64(np.stack([bl.p_child[:, -1] for bl in limbs], axis=1))
-    nj = len(plan.joint_keys)
+    parts = [robot.platform] + list(robot.payloads)
     reactions = "reactions" in plan.outputs
-    if reactions:
-        R_s = c64(np.concatenate([bl.R_spring for bl in limbs], axis=1))
-        R_sr = c64(np.concatenate([bl.R_spring_rot for bl in limbs], axis=1))
-        rb, rj = np.empty((N, nj, 6)), np.empty((N, nj, 6))
-    else:  # not read by the kernel
-        R_s = R_sr = np.zeros((N, 0, 3, 3))
-        rb = rj = np.zeros((N, 0, 6))
-    K, u = np.empty((N, 6, 6)), np.empty((N, 6))
+    nj = len(plan.joint_keys) if reactions else 0
+    none = np.zeros((N, 0, 3, 3))  # the spring frames without reactions: not read
     keep_P = "frequencies" in plan.outputs
-    P = np.empty((N if keep_P else 0, len(limbs), 6, 6))
-    amb = np.empty(N, np.bool_)
+    K, u, P = np.empty((N, 6, 6)), np.empty((N, 6)), np.empty((N if keep_P else 0, len(limbs), 6, 6))
+    rb, rj, amb = np.empty((N, nj, 6)), np.empty((N, nj, 6)), np.empty(N, np.bool_)
     st = np.array(status, np.int8)
-    # fresh writable copies: a read-only array would be another compiled signature
-    platform_solve(st, np.array(bp.p_ref, float), R_L, B, np.array(plan.gravity, float), c64(F_p),
-                   *_tables(plan, cond), R_s, R_sr, float(_tol.zero_eigenvalue_rel), reactions, keep_P,
-                   K, u, P, rb, rj, amb)
+    tables = plan.tables if plan.tables is not None and all(c is None for c in cond) else _tables(plan.limbs, cond)
+    # fresh writable arrays (stack, concatenate, copies): a read-only one would be another
+    # compiled signature
+    copy = lambda a: np.array(a, float)  # noqa: E731
+    platform_solve(st, copy(bp.p_ref), copy(bp.R_platform), copy(bp.p_platform), copy([p.mass for p in parts]),
+                   copy([p.center_of_mass for p in parts]).reshape(-1, 3),
+                   np.stack([bl.R_limb for bl in limbs], axis=1), np.stack([bl.p_child[:, -1] for bl in limbs], axis=1),
+                   copy(plan.gravity), *tables,
+                   np.concatenate([bl.R_spring for bl in limbs] if reactions else [none], axis=1),
+                   np.concatenate([bl.R_spring_rot for bl in limbs] if reactions else [none], axis=1),
+                   float(_tol.zero_eigenvalue_rel), reactions, keep_P, K, u, P, rb, rj, amb)
     amb = np.flatnonzero(amb)
     if amb.size:  # between the two LDL^T bounds: the eigenvalue test itself decides
         st[amb[~_spd_ok(K[amb])]] = 2
@@ -350,9 +353,7 @@ def _platform(plan: SweepPlan, bp: BatchPoses, cond: list, F_p: np.ndarray, stat
     for a in (K, u, P, rb, rj):
         if a.shape[0]:
             a[status != 0] = np.nan
-    if not reactions:
-        rb = rj = None
-    return K, u, P, rb, rj
+    return K, u, P, (rb if reactions else None), (rj if reactions else None)
 
 
 def _spd_ok(K: np.ndarray) -> np.ndarray:
@@ -515,8 +516,7 @@ def solve_posed(plan: SweepPlan, bp: BatchPoses, status: np.ndarray, limit_joint
             status[ok] = 2
             ok = status == 0
         cond.append(c)
-    F_p, M_p = _platform_load_mass(robot, bp, plan.gravity)
-    K, u, P, rb, rj = _platform(plan, bp, cond, F_p, status)
+    K, u, P, rb, rj = _platform(plan, bp, cond, status)
     ok = status == 0
     rows = np.flatnonzero(ok)
     out = base_outputs(bp, status, limit_joint)
@@ -529,6 +529,7 @@ def solve_posed(plan: SweepPlan, bp: BatchPoses, status: np.ndarray, limit_joint
         out["reaction_joint"] = rj
     if "frequencies" in plan.outputs:
         f = np.full((N, plan.n_modes), np.nan)
+        M_p = _platform_load_mass(robot, bp, plan.gravity)[1]
         data = [_broadcast(lp.condensed, N) if c is None else c for lp, c in zip(plan.limbs, cond)]
         f[rows] = _frequencies(plan, K, M_p, [P[:, l] for l in range(len(data))], data, rows)
         out["frequencies"] = f

@@ -13,8 +13,8 @@ Per pose i whose status is 0, with the limbs l condensed in their frames (:mod:`
   passes (lambda_min > 6 eps >= eps lambda_max), S - eps I not positive definite fails
   (lambda_min <= eps <= eps lambda_max). The poses in between are flagged ``ambiguous`` and
   decided by the caller with the eigenvalue test itself, so the outcome is that test's;
-- the displacement K u = F_p - sum_l P_l^T f0_l g_l (Cholesky), g_l = R_L^T g the gravity
-  in limb l's frame;
+- the displacement K u = F_p - sum_l P_l^T f0_l g_l (Cholesky), F_p the weights of
+  platform and payloads at p_ref, g_l = R_L^T g the gravity in limb l's frame;
 - every joint's reaction loc = H_lk w_l + E_lk g_l (limb frame), turned into the base frame
   (force and moment by R_L) and into the joint's spring frames (force by R_spring^T, moment
   by R_spring_rot^T).
@@ -56,16 +56,17 @@ def _ldl_positive(S, tau, A):
 
 
 @njit(cache=True, error_model="numpy")
-def platform_solve(status, p_ref, R_L, B, g, F_p, K_tab, f0_tab, H_tab, E_tab, row0, step, jrow0, jn,
+def platform_solve(status, p_ref, R_P, o_P, mass, com, R_L, B, g, K_tab, f0_tab, H_tab, E_tab, row0, step, jrow0, jn,
                    R_spring, R_spring_rot, eps, reactions, keep_P, K, u, P, r_base, r_joint, ambiguous):
     """Fill K (N, 6, 6), u (N, 6), P (N, n_limbs, 6, 6), r_base / r_joint (N, n_joints, 6)
     and ambiguous (N,) bool for the poses of ``status`` (N,) int8 == 0 (see the module doc);
     a pose whose K fails the test gets status 2. The outputs of poses whose status is not 0
     are left as given.
 
-    Inputs: p_ref (N, 3) m, R_L (N, n_limbs, 3, 3) limb frames, B (N, n_limbs, 3) m the
-    limbs' platform joint centres, g (3,) m/s^2, F_p (N, 6) the platform's load at p_ref
-    (N, N*m); tables K_tab (., 6, 6), f0_tab (., 6, 3), H_tab (., 6, 6), E_tab (., 6, 3) with
+    Inputs: p_ref (N, 3) m, the platform frame R_P (N, 3, 3) and origin o_P (N, 3) m, the
+    masses (n_parts,) kg and centres of mass com (n_parts, 3) m (platform frame) of platform
+    and payloads, R_L (N, n_limbs, 3, 3) limb frames, B (N, n_limbs, 3) m the limbs' platform
+    joint centres, g (3,) m/s^2; tables K_tab (., 6, 6), f0_tab (., 6, 3), H_tab (., 6, 6), E_tab (., 6, 3) with
     row0, step, jrow0, jn (n_limbs,) int64; R_spring, R_spring_rot (N, n_joints, 3, 3) the
     joints' spring frames (base frame); all frames base frame. ``reactions``: fill r_base and
     r_joint (else left as given); ``keep_P``: fill P (else left as given)."""
@@ -90,9 +91,17 @@ def platform_solve(status, p_ref, R_L, B, g, F_p, K_tab, f0_tab, H_tab, E_tab, r
         if status[i] != 0:
             continue
         for a in range(6):
-            Fi[a] = F_p[i, a]
+            Fi[a] = 0.0
             for b in range(6):
                 Ki[a, b] = 0.0
+        for m in range(mass.shape[0]):  # the weights of platform and payloads, at p_ref
+            for a in range(3):
+                v[a] = (o_P[i, a] + R_P[i, a, 0] * com[m, 0] + R_P[i, a, 1] * com[m, 1] + R_P[i, a, 2] * com[m, 2]
+                        - p_ref[i, a])
+                Fi[a] += mass[m] * g[a]
+            Fi[3] += mass[m] * (v[1] * g[2] - v[2] * g[1])
+            Fi[4] += mass[m] * (v[2] * g[0] - v[0] * g[2])
+            Fi[5] += mass[m] * (v[0] * g[1] - v[1] * g[0])
         for l in range(nl):
             r = row0[l] + step[l] * i
             d0 = B[i, l, 0] - p_ref[i, 0]
