@@ -11,11 +11,12 @@ Per chunk of N poses (a leading batch axis everywhere):
    changes with the pose) is re-condensed at every pose, batched over the chunk
    (:mod:`.batch_recondense`), with the per-pose :func:`pkm_ked.assembly.assemble_limb`
    path as the fallback for a pose whose structure differs from the reference;
-3. per pose, batched: the Cartesian stiffness K = sum_l P_l^T K_w,l P_l
-   (P_l = blockdiag(R_L, R_L)^T rigid_map(B_l, p_ref)), the platform displacement under the
-   weights K u = F_platform - sum_l P_l^T f0_l g_l (g_l the gravity in limb l's frame), every
-   joint reaction from the limbs' reaction maps (limb frame, then base and joint frames),
-   and the lowest natural frequencies of the Craig-Bampton model of the limbs (all
+3. per pose, in one compiled kernel over the chunk (:mod:`.platform_kernel`): the Cartesian
+   stiffness K = sum_l P_l^T K_w,l P_l (P_l = blockdiag(R_L, R_L)^T rigid_map(B_l, p_ref)),
+   its positive-definiteness test, the platform displacement under the weights
+   K u = F_platform - sum_l P_l^T f0_l g_l (g_l the gravity in limb l's frame), every joint
+   reaction from the limbs' reaction maps (limb frame, then base and joint frames); then,
+   batched, the lowest natural frequencies of the Craig-Bampton model of the limbs (all
    fixed-interface modes: the exact full model; fewer: the reduced model), from the
    reciprocal eigenproblem so that the low frequencies keep full relative accuracy.
 
