@@ -107,6 +107,7 @@ class BatchAssembly:
         if getattr(self, "_sparse", None) is None:  # every pose's K, M, C at once
             self._sparse = [_csr_batch(A) for A in (self.K, self.M, self.C)]
             self._limb_index = {lb.name: k for k, lb in enumerate(ref.robot.limbs)}
+            self._node_s = {}  # the elastic links' node abscissae by node count
         bodies = {}
         for b in ref.bodies:
             if b.kind == "platform":
@@ -115,7 +116,9 @@ class BatchAssembly:
                 k = self._limb_index[b.limb]
                 s0, s1 = a.limbs[k].link_start[i, b.link_index], a.limbs[k].link_end[i, b.link_index]
                 if b.kind == "elastic":
-                    s = np.linspace(0.0, 1.0, b.n_nodes)[:, None]
+                    s = self._node_s.get(b.n_nodes)
+                    if s is None:
+                        s = self._node_s[b.n_nodes] = np.linspace(0.0, 1.0, b.n_nodes)[:, None]
                     nodes = s0[None, :] * (1.0 - s) + s1[None, :] * s
                 else:
                     nodes = s0[None, :]
