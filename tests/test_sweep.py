@@ -204,21 +204,26 @@ def test_cli_sweep_and_modes(tmp_path):
 
 
 @pytest.mark.parametrize("name", ["z3", "polish"])
-def test_lane_kinematics_equals_stacked(name, request, monkeypatch):
-    """The batch-last (lane) loop closure against the generic stacked one."""
-    from pkm_ked.solvers.sweep import fastkin
+def test_batch_kinematics_equals_closure(name, request):
+    """The batched solve's frames, residuals and rcond at its solution against the reference
+    Python closure (pkm_ked.kinematics.closure.evaluate) and the Frobenius rcond of its Jacobian."""
+    from pkm_ked.kinematics.closure import coords6, evaluate
+    from pkm_ked.solvers.sweep.batch_kinematics import _rcond_frobenius
 
     robot = request.getfixturevalue(name)
     ind = random_ind(robot, 200, 41)
-    a = solve_batch(robot, ind)
-    monkeypatch.setattr(fastkin, "ENABLED", False)
-    b = solve_batch(robot, ind)
-    assert np.array_equal(a.reached, b.reached)
-    assert np.allclose(a.coords, b.coords, rtol=0, atol=1e-12)
-    assert np.allclose(a.rcond, b.rcond, rtol=1e-9)
-    for la, lb in zip(a.limbs, b.limbs):
-        for f in ("p_child", "R_spring", "R_limb", "R_link"):
-            assert np.allclose(getattr(la, f), getattr(lb, f), rtol=0, atol=1e-12), f
+    bp = solve_batch(robot, ind)
+    assert bp.reached.all() and np.all(bp.residual <= 1e-15)
+    spec = bp.spec
+    for i in range(0, 200, 19):
+        ev = evaluate(spec, coords6(spec, ind[i], bp.x[i]), bp.x[i, spec.n_dep:])
+        assert np.max(np.abs(ev.F)) <= 1e-14
+        assert np.allclose(bp.coords[i], coords6(spec, ind[i], bp.x[i]), rtol=0, atol=0)
+        assert np.allclose(bp.R_platform[i], ev.R, rtol=0, atol=1e-15)
+        assert np.isclose(bp.rcond[i], _rcond_frobenius(ev.Jx(spec)[None])[0], rtol=1e-9)
+        for lf, bl in zip(ev.frames, bp.limbs):
+            assert np.allclose(np.array(lf.R_parent), bl.R_parent[i], rtol=0, atol=1e-14)
+            assert np.allclose(np.array(lf.p_parent), bl.p_parent[i], rtol=0, atol=1e-14)
 
 
 def test_lane_chunk_equals_stacked(z3, monkeypatch):

@@ -192,13 +192,19 @@ _CACHE: dict[int, tuple[weakref.ref, RobotSpec]] = {}
 
 def compile_robot(robot: Robot) -> RobotSpec:
     """The compiled form of ``robot`` (cached per Robot object; Robots are immutable)."""
-    hit = _CACHE.get(id(robot))
-    if hit is not None and hit[0]() is robot:
+    return cached_per_object(_CACHE, robot, _build)
+
+
+def cached_per_object(cache: dict, obj, build):
+    """``build(obj)``, cached in ``cache`` per object (by identity; the entry is dropped
+    when ``obj`` is collected)."""
+    hit = cache.get(id(obj))
+    if hit is not None and hit[0]() is obj:
         return hit[1]
-    spec = _build(robot)
-    key = id(robot)
-    _CACHE[key] = (weakref.ref(robot, functools.partial(_forget, key=key, cache=_CACHE)), spec)
-    return spec
+    value = build(obj)
+    key = id(obj)
+    cache[key] = (weakref.ref(obj, functools.partial(_forget, key=key, cache=cache)), value)
+    return value
 
 
 def _forget(ref: weakref.ref, key: int, cache: dict) -> None:

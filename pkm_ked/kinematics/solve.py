@@ -29,7 +29,7 @@ from ..tolerances import tolerances as _tol
 from .chain import LimbSpec, RobotSpec, compile_robot
 from .closed_form import LimbUnreachable, closed_form_ik, limb_pattern
 from ..rotations import euler_derivatives, euler_matrix
-from .closure import Evaluation, coords6, evaluate
+from .closure import Evaluation, coords6, evaluate, platform_frame
 from .state import limb_state
 
 __all__ = ["solve_pose", "solve_poses", "ACCEPT_FACTOR"]
@@ -144,10 +144,9 @@ def initial_x(spec: RobotSpec, ind: np.ndarray, values: dict, initial: Pose | No
         return _x_from_pose(spec, initial)
     x = np.zeros(spec.n_x)
     x[:spec.n_dep] = dependent_guess(spec, ind)
-    c6 = coords6(spec, ind, x)
-    ev = evaluate(spec, c6, x[spec.n_dep:], jac=False)
+    p, R, _ = platform_frame(spec, coords6(spec, ind, x))
     for ls in spec.limbs:
-        p_A, R_A = ev.p + ev.R @ ls.p_po, ev.R @ ls.R_po
+        p_A, R_A = p + R @ ls.p_po, R @ ls.R_po
         try:
             sol = closed_form_ik(ls, p_A, R_A)
         except LimbUnreachable as err:

@@ -1,7 +1,7 @@
 """Joint limits over a chunk of solved poses (status ``joint_limit``).
 
-The joint variables come from the batched loop closure (``BatchPoses.x``, forward kinematics
-of every limb); a closing joint's from its parent frame (the chain end) and the platform
+The joint variables come from the batched loop closure (``BatchPoses.x``, and the frames of
+every limb from the compiled kernel, ``BatchPoses.frames``); a closing joint's from its parent frame (the chain end) and the platform
 attachment frame, as :func:`pkm_ked.kinematics.state.closing_q` does for one pose. The limits
 themselves are checked by :func:`pkm_ked.kinematics.limits.limit_masks`, the same code as the
 single-pose check.
@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...kinematics.limits import has_limits, limit_masks
-from .batch_kinematics import _limb_fk
+from ...kinematics.kernel import frames, kernel_spec
 
 __all__ = ["mark_joint_limits"]
 
@@ -28,12 +28,16 @@ def _values(bp) -> dict:
     """{(limb index, joint index): (q (N, n_vars), R_rel (N, 3, 3))} of the joints with limits."""
     spec = bp.spec
     N = bp.n
+    ks = kernel_spec(spec)
+    fr = bp.frames
+    if fr is None:
+        fr = frames(ks, bp.coords[:, list(spec.ind_index)], bp.x)
     out = {}
     for li, ls in enumerate(spec.limbs):
         if not any(js.joint.limits or js.joint.cone is not None for js in ls.joints):
             continue
         q = bp.x[:, ls.x_offset:ls.x_offset + ls.n_vars]
-        pp, pc, Rp, Rc, Rm = _limb_fk(ls, q, N)
+        pp, pc, Rp, Rc, Rm = fr.limb(ks, li)
         for k, js in enumerate(ls.joints):
             j = js.joint
             if not j.limits and j.cone is None:

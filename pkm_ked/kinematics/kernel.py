@@ -1,0 +1,730 @@
+"""The loop closure as one compiled kernel (numba): residuals, analytic Jacobian and Newton
+iteration of many poses, looping over the batch inside the kernel.
+
+The same unknowns, residuals and Jacobian as :mod:`.closure` (x = [dependent pose coordinates,
+joint variables]; closing S joints 3 equations, U 4, R 5, fixed 6; chain joints P, R, U, S,
+fixed; Euler conventions ZXZ and XYZ), on the compiled robot (:mod:`.chain`) flattened once
+into plain arrays (:func:`kernel_spec`, cached per :class:`.chain.RobotSpec`).
+
+Newton step control (:func:`newton`): the full step, halved up to 6 times while it does not
+reduce the pose's max |residual|; a pose stops when that is below ``tol`` (converged), when no
+step reduces it (stalled) or after ``iters`` steps. The linear solve is an LU factorization with
+partial pivoting; an exactly singular (or non-square) Jacobian takes the least-squares step.
+
+Every pose is computed on its own (no decision depends on another pose of the batch), so a
+pose gets bit-identical results in any chunk.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from ..rotations import euler_matrix
+from ..tolerances import tolerances as _tol
+from .chain import RobotSpec, cached_per_object
+
+__all__ = ["KernelSpec", "KernelFrames", "kernel_spec", "residuals", "newton", "dependent_guess",
+           "frames", "TYPE_CODE"]
+
+#: joint type codes of the flattened spec
+TYPE_CODE = {"P": 0, "R": 1, "U": 2, "S": 3, "fixed": 4}
+_CONV = {"ZXZ": 0, "XYZ": 1}
+
+_jit = functools.partial(numba.njit, cache=True, error_model="numpy")
+
+
+@dataclass(frozen=True)
+class KernelSpec:
+    """A :class:`.chain.RobotSpec` as plain arrays (``args``, the kernels' leading arguments).
+
+    ``joint_range`` (n_limbs, 2): each limb's joints [start, stop) in the flattened joint
+    arrays (closing joint last); ``n_joints`` their total; ``R_ref`` (3, 3) the platform
+    orientation at the home independent values with the dependent angles 0 (the target of
+    :func:`dependent_guess`)."""
+
+    spec: RobotSpec
+    args: tuple
+    joint_range: np.ndarray
+    n_joints: int
+    R_ref: np.ndarray
+
+
+def _flatten(spec: RobotSpec) -> KernelSpec:
+    joints = [js for ls in spec.limbs for js in ls.joints]
+    nJ, nL = len(joints), len(spec.limbs)
+    jint = np.zeros((nJ, 4), np.int64)  # type, offset, n_vars, flags (1: zero_p, 2: identity_R)
+    R_or = np.zeros((nJ, 3, 3))
+    p_or = np.zeros((nJ, 3))
+    ax1 = np.zeros((nJ, 3))
+    ax2 = np.zeros((nJ, 3))
+    for j, js in enumerate(joints):
+        jint[j] = (TYPE_CODE[js.type], js.offset, js.n_vars, int(js.zero_p) + 2 * int(js.identity_R))
+        R_or[j], p_or[j] = js.R_origin, js.p_origin
+        if js.axis is not None:
+            ax1[j] = js.axis
+        if js.axis2 is not None:
+            ax2[j] = js.axis2
+    lint = np.zeros((nL, 6), np.int64)  # joint start, stop, x_offset, r_offset, n_vars, n_closure
+    R_mount = np.zeros((nL, 3, 3))
+    p_mount = np.zeros((nL, 3))
+    R_po = np.zeros((nL, 3, 3))
+    p_po = np.zeros((nL, 3))
+    E_perp = np.zeros((2 * nL, 3))  # rows 2i, 2i + 1: limb i's
+    j0 = 0
+    for i, ls in enumerate(spec.limbs):
+        lint[i] = (j0, j0 + len(ls.joints), ls.x_offset, ls.r_offset, ls.n_vars, ls.n_closure)
+        j0 += len(ls.joints)
+        js = ls.joints[0]  # the mount and the first joint's origin composed (as chain.limb_frames)
+        p_mount[i] = ls.p_mount if js.zero_p else ls.p_mount + ls.R_mount @ js.p_origin
+        R_mount[i] = ls.R_mount if js.identity_R else ls.R_mount @ js.R_origin
+        R_po[i], p_po[i] = ls.R_po, ls.p_po
+        if ls.E_perp is not None:
+            E_perp[2 * i:2 * i + 2] = ls.E_perp
+    conv = _CONV[spec.robot.pose_spec.convention]
+    dims = np.array([conv, len(spec.ind_index), spec.n_dep, spec.n_x, spec.n_res], np.int64)
+    args = (dims, np.array(spec.ind_index, np.int64), np.array(spec.dep_index, np.int64), lint,
+            R_mount, p_mount, R_po, p_po, E_perp, jint, R_or, p_or, ax1, ax2)
+    ps = spec.robot.pose_spec
+    home = np.zeros(6)
+    home[list(spec.ind_index)] = [c.home for c in ps.independent]
+    R_ref = euler_matrix(ps.convention, home[3:])
+    return KernelSpec(spec=spec, args=args, joint_range=lint[:, :2].copy(), n_joints=nJ, R_ref=R_ref)
+
+
+_CACHE: dict = {}
+
+
+def kernel_spec(spec: RobotSpec) -> KernelSpec:
+    """The flattened form of ``spec`` (cached per RobotSpec object)."""
+    return cached_per_object(_CACHE, spec, _flatten)
+
+
+# --------------------------------------------------------------------------- 3x3 helpers
+# Matrices are addressed as (3-D array, index) and vectors as (2-D array, row): element
+# access only, no array views in the inner loops (each view costs a reference count).
+
+@_jit
+def _mm(A, a, B, b, O, o):
+    """O[o] = A[a] @ B[b] (3x3; O[o] must not alias the others)."""
+    for i in range(3):
+        for k in range(3):
+            O[o, i, k] = A[a, i, 0] * B[b, 0, k] + A[a, i, 1] * B[b, 1, k] + A[a, i, 2] * B[b, 2, k]
+
+
+@_jit
+def _mv(A, a, v, i, out, k):
+    """out[k] = A[a] @ v[i]."""
+    for r in range(3):
+        out[k, r] = A[a, r, 0] * v[i, 0] + A[a, r, 1] * v[i, 1] + A[a, r, 2] * v[i, 2]
+
+
+@_jit
+def _copy(A, a, O, o):
+    for i in range(3):
+        for k in range(3):
+            O[o, i, k] = A[a, i, k]
+
+
+@_jit
+def _rot_axis(ax, j, q, O, o):
+    """O[o]: rotation about the unit axis ax[j] by q (Rodrigues, as rotations.rot_axis)."""
+    x, y, z = ax[j, 0], ax[j, 1], ax[j, 2]
+    c, s = math.cos(q), math.sin(q)
+    C = 1.0 - c
+    O[o, 0, 0] = c + x * x * C
+    O[o, 0, 1] = x * y * C - z * s
+    O[o, 0, 2] = x * z * C + y * s
+    O[o, 1, 0] = y * x * C + z * s
+    O[o, 1, 1] = c + y * y * C
+    O[o, 1, 2] = y * z * C - x * s
+    O[o, 2, 0] = z * x * C - y * s
+    O[o, 2, 1] = z * y * C + x * s
+    O[o, 2, 2] = c + z * z * C
+
+
+@_jit
+def _hat_poly(w0, w1, w2, a0, a1, a2, O, o):
+    """O[o] = a0 I + a1 [w]x + a2 [w]x^2."""
+    K = ((0.0, -w2, w1), (w2, 0.0, -w0), (-w1, w0, 0.0))
+    for i in range(3):
+        for k in range(3):
+            kk = K[i][0] * K[0][k] + K[i][1] * K[1][k] + K[i][2] * K[2][k]
+            O[o, i, k] = (a0 if i == k else 0.0) + a1 * K[i][k] + a2 * kk
+
+
+@_jit
+def _exp_so3(w0, w1, w2, O, o):
+    t = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+    if t < 1e-8:
+        _hat_poly(w0, w1, w2, 1.0, 1.0, 0.5, O, o)
+    else:
+        _hat_poly(w0, w1, w2, 1.0, math.sin(t) / t, (1.0 - math.cos(t)) / t ** 2, O, o)
+
+
+@_jit
+def _left_jacobian(w0, w1, w2, O, o):
+    t = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+    if t < 1e-6:
+        _hat_poly(w0, w1, w2, 1.0, 0.5, 1.0 / 6.0, O, o)
+    else:
+        _hat_poly(w0, w1, w2, 1.0, (1.0 - math.cos(t)) / t ** 2, (t - math.sin(t)) / t ** 3, O, o)
+
+
+@_jit
+def _left_jacobian_inv(w0, w1, w2, O, o):
+    t = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+    if t < 1e-6:
+        _hat_poly(w0, w1, w2, 1.0, -0.5, 1.0 / 12.0, O, o)
+    else:
+        coef = (1.0 / t ** 2) * (1.0 - (t * math.sin(t)) / (2.0 * (1.0 - math.cos(t))))
+        _hat_poly(w0, w1, w2, 1.0, -0.5, coef, O, o)
+
+
+@_jit
+def _log_so3(A, a, out, k):
+    """out[k]: rotation vector of A[a] (as rotations.log_so3, near-pi branch included)."""
+    c = 0.5 * (A[a, 0, 0] + A[a, 1, 1] + A[a, 2, 2] - 1.0)
+    c = min(1.0, max(-1.0, c))
+    v0 = 0.5 * (A[a, 2, 1] - A[a, 1, 2])
+    v1 = 0.5 * (A[a, 0, 2] - A[a, 2, 0])
+    v2 = 0.5 * (A[a, 1, 0] - A[a, 0, 1])
+    s = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+    t = math.atan2(s, c)
+    if t < 1e-6:
+        f = 1.0 + t ** 2 / 6.0
+        out[k, 0], out[k, 1], out[k, 2] = v0 * f, v1 * f, v2 * f
+        return
+    if t < math.pi - 1e-6:
+        f = t / s
+        out[k, 0], out[k, 1], out[k, 2] = v0 * f, v1 * f, v2 * f
+        return
+    # near pi: the axis from the symmetric part, R + R^T - 2c I = 2 (1 - c) n n^T
+    m = 0
+    for i in range(1, 3):
+        if A[a, i, i] - c > A[a, m, m] - c:
+            m = i
+    n0 = 0.5 * (A[a, 0, m] + A[a, m, 0]) - (c if m == 0 else 0.0)
+    n1 = 0.5 * (A[a, 1, m] + A[a, m, 1]) - (c if m == 1 else 0.0)
+    n2 = 0.5 * (A[a, 2, m] + A[a, m, 2]) - (c if m == 2 else 0.0)
+    d = math.sqrt(max((n0, n1, n2)[m], 1e-300))
+    n0, n1, n2 = n0 / d, n1 / d, n2 / d
+    d = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
+    n0, n1, n2 = n0 / d, n1 / d, n2 / d
+    if n0 * v0 + n1 * v1 + n2 * v2 < 0:
+        n0, n1, n2 = -n0, -n1, -n2
+    out[k, 0], out[k, 1], out[k, 2] = n0 * t, n1 * t, n2 * t
+
+
+@_jit
+def _euler(conv, a0, a1, a2, S, r, e):
+    """S[r]: platform rotation, S[e]: Euler rate matrix (as rotations.euler_matrix /
+    euler_rate_matrix)."""
+    c0, s0, c1, s1 = math.cos(a0), math.sin(a0), math.cos(a1), math.sin(a1)
+    c2, s2 = math.cos(a2), math.sin(a2)
+    if conv == 0:  # ZXZ
+        S[r, 0, 0], S[r, 0, 1], S[r, 0, 2] = c0 * c2 - s0 * c1 * s2, -c0 * s2 - s0 * c1 * c2, s0 * s1
+        S[r, 1, 0], S[r, 1, 1], S[r, 1, 2] = s0 * c2 + c0 * c1 * s2, -s0 * s2 + c0 * c1 * c2, -c0 * s1
+        S[r, 2, 0], S[r, 2, 1], S[r, 2, 2] = s1 * s2, s1 * c2, c1
+        S[e, 0, 0], S[e, 0, 1], S[e, 0, 2] = 0.0, c0, s0 * s1
+        S[e, 1, 0], S[e, 1, 1], S[e, 1, 2] = 0.0, s0, -c0 * s1
+        S[e, 2, 0], S[e, 2, 1], S[e, 2, 2] = 1.0, 0.0, c1
+    else:  # XYZ: Rz(a2) Ry(a1) Rx(a0)
+        S[r, 0, 0], S[r, 0, 1], S[r, 0, 2] = c2 * c1, c2 * s1 * s0 - s2 * c0, c2 * s1 * c0 + s2 * s0
+        S[r, 1, 0], S[r, 1, 1], S[r, 1, 2] = s2 * c1, s2 * s1 * s0 + c2 * c0, s2 * s1 * c0 - c2 * s0
+        S[r, 2, 0], S[r, 2, 1], S[r, 2, 2] = -s1, c1 * s0, c1 * c0
+        S[e, 0, 0], S[e, 0, 1], S[e, 0, 2] = c2 * c1, -s2, 0.0
+        S[e, 1, 0], S[e, 1, 1], S[e, 1, 2] = s2 * c1, c2, 0.0
+        S[e, 2, 0], S[e, 2, 1], S[e, 2, 2] = -s1, 0.0, 1.0
+
+
+# ------------------------------------------------------------------------ one evaluation
+
+#: scratch slots: vectors V (5, 3) and matrices S (6, 3, 3)
+_V_T, _V_U, _V_W, _V_ARM = 0, 1, 2, 3
+_S_M, _S_RA, _S_C, _S_W, _S_R, _S_E = 0, 1, 2, 3, 4, 5
+
+
+@_jit
+def _eval(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, p_po, E_perp,
+          jint, R_or, p_or, ax1, ax2, ind, x, jac, F, J, pp, pc, Rp, Rc, Rm, c6, V, S):
+    """Residuals F (n_res,) and, if ``jac``, J (n_res, n_x) at one pose (ind, x); the frames
+    pp, pc (nJ, 3), Rp, Rc, Rm (nJ, 3, 3) (closing joints: the chain end), c6 (6,), and in
+    the scratch S the platform rotation (S[4]) and Euler rate matrix (S[5])."""
+    n_dep = dims[2]
+    for k in range(ind_index.shape[0]):
+        c6[ind_index[k]] = ind[k]
+    for k in range(n_dep):
+        c6[dep_index[k]] = x[k]
+    _euler(dims[0], c6[3], c6[4], c6[5], S, 4, 5)
+    if jac:
+        J[:, :] = 0.0
+    for li in range(lint.shape[0]):
+        j0, j1, xo, r0, n_cl = lint[li, 0], lint[li, 1], lint[li, 2], lint[li, 3], lint[li, 5]
+        for j in range(j0, j1):
+            t, o, fl = jint[j, 0], jint[j, 1], jint[j, 3]
+            if j == j0:  # the mount times the first joint's origin, composed once
+                _copy(R_mount, li, Rp, j)
+                for i in range(3):
+                    pp[j, i] = p_mount[li, i]
+            else:
+                if fl & 1:
+                    for i in range(3):
+                        pp[j, i] = pc[j - 1, i]
+                else:
+                    _mv(Rc, j - 1, p_or, j, V, 0)
+                    for i in range(3):
+                        pp[j, i] = pc[j - 1, i] + V[0, i]
+                if fl & 2:
+                    _copy(Rc, j - 1, Rp, j)
+                else:
+                    _mm(Rc, j - 1, R_or, j, Rp, j)
+            for i in range(3):
+                pc[j, i] = pp[j, i]
+            if j == j1 - 1 or t == 4:  # closing joint (its parent frame is the chain end), fixed
+                _copy(Rp, j, Rc, j)
+                _copy(Rp, j, Rm, j)
+                continue
+            q = x[xo + o]
+            if t == 0:  # P
+                for i in range(3):
+                    V[0, i] = ax1[j, i] * q
+                _mv(Rp, j, V, 0, V, 1)
+                for i in range(3):
+                    pc[j, i] = pp[j, i] + V[1, i]
+                _copy(Rp, j, Rc, j)
+                _copy(Rp, j, Rm, j)
+            elif t == 1:  # R
+                _rot_axis(ax1, j, q, S, 0)
+                _mm(Rp, j, S, 0, Rc, j)
+                _copy(Rc, j, Rm, j)
+            elif t == 2:  # U
+                _rot_axis(ax1, j, q, S, 0)
+                _mm(Rp, j, S, 0, Rm, j)
+                _rot_axis(ax2, j, x[xo + o + 1], S, 0)
+                _mm(Rm, j, S, 0, Rc, j)
+            else:  # S
+                _exp_so3(q, x[xo + o + 1], x[xo + o + 2], S, 0)
+                _mm(Rp, j, S, 0, Rc, j)
+                _copy(Rc, j, Rm, j)
+        je = j1 - 1
+        _mm(S, 4, R_po, li, S, 1)  # R_A
+        _mv(S, 4, p_po, li, V, 3)  # r_arm
+        for i in range(3):
+            F[r0 + i] = pp[je, i] - (c6[i] + V[3, i])
+        tc = jint[je, 0]
+        n_or = n_cl - 3
+        if tc == 2:  # U: the axes keep their angle; C = u x w
+            _mv(Rp, je, ax1, je, V, 1)
+            _mv(S, 1, ax2, je, V, 2)
+            a12 = ax1[je, 0] * ax2[je, 0] + ax1[je, 1] * ax2[je, 1] + ax1[je, 2] * ax2[je, 2]
+            F[r0 + 3] = (V[1, 0] * V[2, 0] + V[1, 1] * V[2, 1] + V[1, 2] * V[2, 2]) - a12
+            S[2, 0, 0] = V[1, 1] * V[2, 2] - V[1, 2] * V[2, 1]
+            S[2, 0, 1] = V[1, 2] * V[2, 0] - V[1, 0] * V[2, 2]
+            S[2, 0, 2] = V[1, 0] * V[2, 1] - V[1, 1] * V[2, 0]
+        elif tc == 1:  # R: the axis is one line; C rows (R_E e_j) x w
+            _mv(S, 1, ax1, je, V, 2)
+            for a in range(2):
+                _mv(Rp, je, E_perp, 2 * li + a, V, 1)
+                F[r0 + 3 + a] = V[1, 0] * V[2, 0] + V[1, 1] * V[2, 1] + V[1, 2] * V[2, 2]
+                S[2, a, 0] = V[1, 1] * V[2, 2] - V[1, 2] * V[2, 1]
+                S[2, a, 1] = V[1, 2] * V[2, 0] - V[1, 0] * V[2, 2]
+                S[2, a, 2] = V[1, 0] * V[2, 1] - V[1, 1] * V[2, 0]
+        elif tc == 4:  # fixed: log(R_E^T R_A); C = -J_l^-1 R_E^T
+            for i in range(3):
+                for k in range(3):
+                    S[0, i, k] = Rp[je, 0, i] * S[1, 0, k] + Rp[je, 1, i] * S[1, 1, k] + Rp[je, 2, i] * S[1, 2, k]
+            _log_so3(S, 0, V, 1)
+            for i in range(3):
+                F[r0 + 3 + i] = V[1, i]
+            _left_jacobian_inv(V[1, 0], V[1, 1], V[1, 2], S, 0)
+            for i in range(3):
+                for k in range(3):
+                    S[2, i, k] = -(S[0, i, 0] * Rp[je, k, 0] + S[0, i, 1] * Rp[je, k, 1] + S[0, i, 2] * Rp[je, k, 2])
+        if not jac:
+            continue
+        # chain-end twists of the chain joints' variables: lin = (p_k - p_E) x W, ang = W
+        for j in range(j0, je):
+            t, o, nv = jint[j, 0], jint[j, 1], jint[j, 2]
+            if nv == 0:
+                continue
+            col = xo + o
+            if t == 0:
+                _mv(Rp, j, ax1, j, V, 1)
+                for i in range(3):
+                    J[r0 + i, col] = V[1, i]
+                continue
+            if t == 1:
+                _mv(Rp, j, ax1, j, V, 2)
+                for i in range(3):
+                    S[3, i, 0] = V[2, i]
+            elif t == 2:
+                _mv(Rp, j, ax1, j, V, 2)
+                _mv(Rm, j, ax2, j, V, 1)
+                for i in range(3):
+                    S[3, i, 0] = V[2, i]
+                    S[3, i, 1] = V[1, i]
+            else:
+                _left_jacobian(x[col], x[col + 1], x[col + 2], S, 0)
+                _mm(Rp, j, S, 0, S, 3)
+            d0, d1, d2 = pc[j, 0] - pp[je, 0], pc[j, 1] - pp[je, 1], pc[j, 2] - pp[je, 2]
+            for m in range(nv):
+                W0, W1, W2 = S[3, 0, m], S[3, 1, m], S[3, 2, m]
+                J[r0, col + m] = d1 * W2 - d2 * W1
+                J[r0 + 1, col + m] = d2 * W0 - d0 * W2
+                J[r0 + 2, col + m] = d0 * W1 - d1 * W0
+                for a in range(n_or):
+                    J[r0 + 3 + a, col + m] = S[2, a, 0] * W0 + S[2, a, 1] * W1 + S[2, a, 2] * W2
+        # dependent pose coordinates: position rows [-I, hat(r_arm) E], orientation [0, -C E]
+        for kd in range(n_dep):
+            ci = dep_index[kd]
+            if ci < 3:
+                J[r0 + ci, kd] = -1.0
+                continue
+            e0, e1, e2 = S[5, 0, ci - 3], S[5, 1, ci - 3], S[5, 2, ci - 3]
+            J[r0, kd] = V[3, 1] * e2 - V[3, 2] * e1
+            J[r0 + 1, kd] = V[3, 2] * e0 - V[3, 0] * e2
+            J[r0 + 2, kd] = V[3, 0] * e1 - V[3, 1] * e0
+            for a in range(n_or):
+                J[r0 + 3 + a, kd] = -(S[2, a, 0] * e0 + S[2, a, 1] * e1 + S[2, a, 2] * e2)
+
+
+# ---------------------------------------------------------------------------- linear algebra
+
+@_jit
+def _lu(A, piv):
+    """In-place LU with partial pivoting of the square A; False at an exactly zero (or not
+    finite) pivot."""
+    n = A.shape[0]
+    for k in range(n):
+        m, amax = k, abs(A[k, k])
+        for i in range(k + 1, n):
+            a = abs(A[i, k])
+            if a > amax:
+                m, amax = i, a
+        if not (amax > 0.0) or not math.isfinite(amax):
+            return False
+        piv[k] = m
+        if m != k:
+            for c in range(n):
+                A[k, c], A[m, c] = A[m, c], A[k, c]
+        inv = 1.0 / A[k, k]
+        for i in range(k + 1, n):
+            lik = A[i, k] * inv
+            A[i, k] = lik
+            if lik != 0.0:
+                for c in range(k + 1, n):
+                    A[i, c] -= lik * A[k, c]
+    return True
+
+
+@_jit
+def _lu_solve(A, piv, b):
+    """Solve in place with the factors of :func:`_lu`."""
+    n = A.shape[0]
+    for k in range(n):
+        m = piv[k]
+        if m != k:
+            b[k], b[m] = b[m], b[k]
+    for i in range(n):
+        s = b[i]
+        for c in range(i):
+            s -= A[i, c] * b[c]
+        b[i] = s
+    for i in range(n - 1, -1, -1):
+        s = b[i]
+        for c in range(i + 1, n):
+            s -= A[i, c] * b[c]
+        b[i] = s / A[i, i]
+
+
+@_jit
+def _step(J, F, A, piv, dx):
+    """dx with J dx = F (least squares if J is singular or not square)."""
+    n_res, n_x = J.shape
+    if n_res == n_x:
+        A[:, :] = J
+        if _lu(A, piv):
+            dx[:] = F
+            _lu_solve(A, piv, dx)
+            return
+    for i in range(n_res):
+        for k in range(n_x):
+            if not math.isfinite(J[i, k]):
+                dx[:] = np.nan
+                return
+    dx[:] = np.linalg.lstsq(J, F)[0]
+
+
+@_jit
+def _fmax(F):
+    """max |F| (NaN if any entry is NaN)."""
+    f = 0.0
+    for i in range(F.shape[0]):
+        a = abs(F[i])
+        if a > f or a != a:
+            f = a
+            if a != a:
+                return a
+    return f
+
+
+# ------------------------------------------------------------------------------ batch kernels
+
+@_jit
+def _residuals_kernel(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, p_po, E_perp,
+                      jint, R_or, p_or, ax1, ax2, IND, X, jac, FF, JJ):
+    nJ = jint.shape[0]
+    pp, pc = np.empty((nJ, 3)), np.empty((nJ, 3))
+    Rp, Rc, Rm = np.empty((nJ, 3, 3)), np.empty((nJ, 3, 3)), np.empty((nJ, 3, 3))
+    c6, V, S = np.empty(6), np.empty((5, 3)), np.zeros((6, 3, 3))
+    for n in range(IND.shape[0]):
+        _eval(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, p_po, E_perp, jint, R_or,
+              p_or, ax1, ax2, IND[n], X[n], jac, FF[n], JJ[n], pp, pc, Rp, Rc, Rm, c6, V, S)
+
+
+@_jit
+def _newton_kernel(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, p_po, E_perp,
+                   jint, R_or, p_or, ax1, ax2, IND, X, iters, tol, f_out, n_out):
+    n_x, n_res = dims[3], dims[4]
+    nJ = jint.shape[0]
+    pp, pc = np.empty((nJ, 3)), np.empty((nJ, 3))
+    Rp, Rc, Rm = np.empty((nJ, 3, 3)), np.empty((nJ, 3, 3)), np.empty((nJ, 3, 3))
+    c6, V, S = np.empty(6), np.empty((5, 3)), np.zeros((6, 3, 3))
+    F, Ft = np.empty(n_res), np.empty(n_res)
+    J, Jt = np.empty((n_res, n_x)), np.empty((n_res, n_x))
+    A = np.empty((n_x, n_x))
+    piv = np.empty(n_x, np.int64)
+    dx, xt = np.empty(n_x), np.empty(n_x)
+    for n in range(IND.shape[0]):
+        ind, x = IND[n], X[n]
+        _eval(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, p_po, E_perp, jint, R_or,
+              p_or, ax1, ax2, ind, x, True, F, J, pp, pc, Rp, Rc, Rm, c6, V, S)
+        f = _fmax(F)
+        active = math.isfinite(f) and f > tol
+        k = 0
+        while active and k < iters:
+            k += 1
+            _step(J, F, A, piv, dx)
+            step = 1.0
+            moved = False
+            for _h in range(7):
+                for i in range(n_x):
+                    xt[i] = x[i] - step * dx[i]
+                _eval(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, p_po, E_perp, jint,
+                      R_or, p_or, ax1, ax2, ind, xt, True, Ft, Jt, pp, pc, Rp, Rc, Rm, c6, V, S)
+                ft = _fmax(Ft)
+                if math.isfinite(ft) and ft < f:
+                    x[:] = xt
+                    F, Ft = Ft, F
+                    J, Jt = Jt, J
+                    f = ft
+                    moved = True
+                    break
+                step *= 0.5
+            active = moved and f > tol  # no step reduced the residual: stalled
+        f_out[n] = f
+        n_out[n] = k
+
+
+@_jit
+def _frames_kernel(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, p_po, E_perp,
+                   jint, R_or, p_or, ax1, ax2, IND, X, PP, PC, RP, RC, RM, C6, RPL, FF, RCOND):
+    n_x, n_res = dims[3], dims[4]
+    J = np.empty((n_res, n_x))
+    A = np.empty((n_x, n_x))
+    piv = np.empty(n_x, np.int64)
+    b = np.empty(n_x)
+    V, S = np.empty((5, 3)), np.zeros((6, 3, 3))
+    for n in range(IND.shape[0]):
+        _eval(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, p_po, E_perp, jint, R_or,
+              p_or, ax1, ax2, IND[n], X[n], True, FF[n], J, PP[n], PC[n], RP[n], RC[n], RM[n],
+              C6[n], V, S)
+        for i in range(3):
+            for k in range(3):
+                RPL[n, i, k] = S[4, i, k]
+        # rcond = 1 / (|J|_F |J^-1|_F); 0 where J is singular, not square or not finite
+        RCOND[n] = 0.0
+        if n_res != n_x:
+            continue
+        A[:, :] = J
+        if not _lu(A, piv):
+            continue
+        nj = 0.0
+        for i in range(n_res):
+            for c in range(n_x):
+                nj += J[i, c] * J[i, c]
+        ni = 0.0
+        for c in range(n_x):
+            b[:] = 0.0
+            b[c] = 1.0
+            _lu_solve(A, piv, b)
+            for i in range(n_x):
+                ni += b[i] * b[i]
+        r = 1.0 / (math.sqrt(nj) * math.sqrt(ni))
+        RCOND[n] = r if math.isfinite(r) else 0.0
+
+
+@_jit
+def _dep_guess_kernel(conv, cols, R_ref, C6, out):
+    """Dependent angles (columns ``cols`` of the Euler angles) closest to R_ref: the grid of
+    8 values per angle, then up to 8 Gauss-Newton steps (stopping below 1e-12 rad)."""
+    k = cols.shape[0]
+    S = np.empty((2, 3, 3))
+    R, E = S[0], S[1]
+    a = np.empty(3)
+    D = np.empty((k, 3, 3))
+    JtJ = np.empty((k, k))
+    g = np.empty(k)
+    piv = np.empty(k, np.int64)
+    n_grid = 8 ** k
+    for n in range(C6.shape[0]):
+        best, best_g = np.inf, 0
+        for gi in range(n_grid):
+            a[0], a[1], a[2] = C6[n, 3], C6[n, 4], C6[n, 5]
+            r = gi
+            for m in range(k - 1, -1, -1):
+                a[cols[m]] = (r % 8) * (math.pi / 4) - math.pi
+                r //= 8
+            _euler(conv, a[0], a[1], a[2], S, 0, 1)
+            cost = 0.0
+            for i in range(3):
+                for c in range(3):
+                    d = R[i, c] - R_ref[i, c]
+                    cost += d * d
+            if cost < best:
+                best, best_g = cost, gi
+        a[0], a[1], a[2] = C6[n, 3], C6[n, 4], C6[n, 5]
+        r = best_g
+        for m in range(k - 1, -1, -1):
+            a[cols[m]] = (r % 8) * (math.pi / 4) - math.pi
+            r //= 8
+        for _it in range(8):
+            _euler(conv, a[0], a[1], a[2], S, 0, 1)
+            for m in range(k):  # dR/da = hat(E[:, col]) R
+                e0, e1, e2 = E[0, cols[m]], E[1, cols[m]], E[2, cols[m]]
+                for c in range(3):
+                    D[m, 0, c] = -e2 * R[1, c] + e1 * R[2, c]
+                    D[m, 1, c] = e2 * R[0, c] - e0 * R[2, c]
+                    D[m, 2, c] = -e1 * R[0, c] + e0 * R[1, c]
+            for m in range(k):
+                s = 0.0
+                for i in range(3):
+                    for c in range(3):
+                        s += D[m, i, c] * (R[i, c] - R_ref[i, c])
+                g[m] = s
+                for m2 in range(k):
+                    s = 0.0
+                    for i in range(3):
+                        for c in range(3):
+                            s += D[m, i, c] * D[m2, i, c]
+                    JtJ[m, m2] = s
+            if not _lu(JtJ, piv):
+                break
+            _lu_solve(JtJ, piv, g)
+            big = 0.0
+            for m in range(k):
+                a[cols[m]] -= g[m]
+                big = max(big, abs(g[m]))
+            if big < 1e-12:
+                break
+        for m in range(k):
+            out[n, m] = a[cols[m]]
+
+
+# ---------------------------------------------------------------------------- Python API
+
+def _batch(a, width: int) -> np.ndarray:
+    return np.ascontiguousarray(np.asarray(a, dtype=float).reshape(-1, width))
+
+
+def residuals(ks: KernelSpec, ind, x, jac: bool = True):
+    """Residuals F (N, n_res) and, if ``jac``, the Jacobian J (N, n_res, n_x) w.r.t. x, at the
+    independent coordinates ``ind`` (N, n_ind) and unknowns ``x`` (N, n_x)."""
+    spec = ks.spec
+    ind, x = _batch(ind, len(spec.ind_index)), _batch(x, spec.n_x)
+    N = ind.shape[0]
+    F = np.empty((N, spec.n_res))
+    J = np.empty((N, spec.n_res, spec.n_x))  # written only if jac
+    _residuals_kernel(*ks.args, ind, x, jac, F, J)
+    return (F, J) if jac else F
+
+
+def newton(ks: KernelSpec, ind, x0, iters: int = 30, tol: float | None = None):
+    """Newton iteration of N poses (see the module doc) from ``x0`` (N, n_x), at ``ind`` (N,
+    n_ind). Returns (x (N, n_x), converged (N,) bool: max |F| <= tol, f (N,) max |F|, steps (N,)
+    int). ``tol`` defaults to 1e-3 ``tolerances.closure_position_m``."""
+    spec = ks.spec
+    tol = 1e-3 * _tol.closure_position_m if tol is None else float(tol)
+    ind = _batch(ind, len(spec.ind_index))
+    x = np.array(_batch(x0, spec.n_x))
+    N = ind.shape[0]
+    f = np.empty(N)
+    steps = np.empty(N, np.int64)
+    _newton_kernel(*ks.args, ind, x, int(iters), tol, f, steps)
+    return x, f <= tol, f, steps
+
+
+@dataclass
+class KernelFrames:
+    """Frames at N poses (base frame), per flattened joint (``KernelSpec.joint_range`` gives
+    each limb's): ``p_parent``, ``p_child`` (N, nJ, 3), ``R_parent``, ``R_child``, ``R_mid``
+    (N, nJ, 3, 3) as :class:`.chain.LimbFrames` (closing joints: the chain end); platform
+    ``p`` (N, 3), ``R`` (N, 3, 3); ``coords`` (N, 6); ``F`` (N, n_res); ``rcond`` (N,)."""
+
+    p_parent: np.ndarray
+    p_child: np.ndarray
+    R_parent: np.ndarray
+    R_child: np.ndarray
+    R_mid: np.ndarray
+    p: np.ndarray
+    R: np.ndarray
+    coords: np.ndarray
+    F: np.ndarray
+    rcond: np.ndarray
+
+    def limb(self, ks: KernelSpec, i: int):
+        """Limb ``i``'s frames (pp, pc, Rp, Rc, Rm), lists per joint of (N, 3) / (N, 3, 3)."""
+        a, b = ks.joint_range[i]
+        return tuple([arr[:, k] for k in range(a, b)]
+                     for arr in (self.p_parent, self.p_child, self.R_parent, self.R_child, self.R_mid))
+
+
+def frames(ks: KernelSpec, ind, x) -> KernelFrames:
+    """Frames, residuals and rcond (1 / (|J|_F |J^-1|_F)) at ``ind`` (N, n_ind), ``x`` (N, n_x)."""
+    spec = ks.spec
+    ind, x = _batch(ind, len(spec.ind_index)), _batch(x, spec.n_x)
+    N, nJ = ind.shape[0], ks.n_joints
+    out = KernelFrames(p_parent=np.empty((N, nJ, 3)), p_child=np.empty((N, nJ, 3)),
+                       R_parent=np.empty((N, nJ, 3, 3)), R_child=np.empty((N, nJ, 3, 3)),
+                       R_mid=np.empty((N, nJ, 3, 3)), p=None, R=np.empty((N, 3, 3)),
+                       coords=np.empty((N, 6)), F=np.empty((N, spec.n_res)), rcond=np.empty(N))
+    _frames_kernel(*ks.args, ind, x, out.p_parent, out.p_child, out.R_parent, out.R_child, out.R_mid,
+                   out.coords, out.R, out.F, out.rcond)
+    out.p = out.coords[:, :3].copy()
+    return out
+
+
+def dependent_guess(ks: KernelSpec, ind) -> np.ndarray:
+    """Initial dependent coordinates (N, n_dep) at ``ind`` (N, n_ind): positions 0; angles
+    bringing the platform orientation closest (Frobenius) to the home one, ``ks.R_ref`` — a
+    grid of 8 values per dependent angle, then Gauss-Newton. For the 3-PRS this gives
+    phi = -psi, the zero-twist orientation that Eq. (4) confirms."""
+    spec = ks.spec
+    ind = _batch(ind, len(spec.ind_index))
+    N = ind.shape[0]
+    out = np.zeros((N, spec.n_dep))
+    dep_ang = [k for k, i in enumerate(spec.dep_index) if i >= 3]
+    if not dep_ang:
+        return out
+    c6 = np.zeros((N, 6))
+    c6[:, list(spec.ind_index)] = ind
+    cols = np.array([spec.dep_index[k] - 3 for k in dep_ang], np.int64)
+    ang = np.empty((N, len(dep_ang)))
+    _dep_guess_kernel(ks.args[0][0], cols, ks.R_ref, c6, ang)
+    out[:, dep_ang] = ang
+    return out
