@@ -488,8 +488,54 @@ def _residuals_kernel(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, 
 
 
 @_jit
+def _emit(n, F, J, pp, pc, Rp, Rc, Rm, c6, S, A, piv, b, PP, PC, RP, RC, RM, C6, RPL, FF, RCOND):
+    """Pose n's outputs from one evaluation: frames, coordinates, platform rotation,
+    residuals and rcond = 1 / (|J|_F |J^-1|_F) (0 where J is singular, not square or not
+    finite). Evaluated into scratch arrays and copied out: views into the outputs would
+    alias for the compiler."""
+    n_res, n_x = J.shape
+    for j in range(pp.shape[0]):
+        for i in range(3):
+            PP[n, j, i] = pp[j, i]
+            PC[n, j, i] = pc[j, i]
+            for k in range(3):
+                RP[n, j, i, k] = Rp[j, i, k]
+                RC[n, j, i, k] = Rc[j, i, k]
+                RM[n, j, i, k] = Rm[j, i, k]
+    for i in range(3):
+        for k in range(3):
+            RPL[n, i, k] = S[4, i, k]
+    for i in range(6):
+        C6[n, i] = c6[i]
+    for i in range(n_res):
+        FF[n, i] = F[i]
+    RCOND[n] = 0.0
+    if n_res != n_x:
+        return
+    A[:, :] = J
+    if not _lu(A, piv):
+        return
+    nj = 0.0
+    for i in range(n_res):
+        for c in range(n_x):
+            nj += J[i, c] * J[i, c]
+    ni = 0.0
+    for c in range(n_x):
+        b[:] = 0.0
+        b[c] = 1.0
+        _lu_solve(A, piv, b)
+        for i in range(n_x):
+            ni += b[i] * b[i]
+    r = 1.0 / (math.sqrt(nj) * math.sqrt(ni))
+    RCOND[n] = r if math.isfinite(r) else 0.0
+
+
+@_jit
 def _newton_kernel(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, p_po, E_perp,
-                   jint, R_or, p_or, ax1, ax2, IND, X, iters, tol, f_out, n_out):
+                   jint, R_or, p_or, ax1, ax2, IND, X, iters, tol, f_out, n_out, emit,
+                   PP, PC, RP, RC, RM, C6, RPL, FF, RCOND):
+    """Newton per pose (see the module doc); with ``emit`` the outputs of :func:`_emit` at the
+    last iterate (from the evaluation that accepted it, or a fresh one after a stall)."""
     n_x, n_res = dims[3], dims[4]
     nJ = jint.shape[0]
     pp, pc = np.empty((nJ, 3)), np.empty((nJ, 3))
@@ -499,12 +545,13 @@ def _newton_kernel(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, p_p
     J, Jt = np.empty((n_res, n_x)), np.empty((n_res, n_x))
     A = np.empty((n_x, n_x))
     piv = np.empty(n_x, np.int64)
-    dx, xt = np.empty(n_x), np.empty(n_x)
+    dx, xt, b = np.empty(n_x), np.empty(n_x), np.empty(n_x)
     for n in range(IND.shape[0]):
         ind, x = IND[n], X[n]
         _eval(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, p_po, E_perp, jint, R_or,
               p_or, ax1, ax2, ind, x, True, F, J, pp, pc, Rp, Rc, Rm, c6, V, S)
         f = _fmax(F)
+        fresh = True  # the scratch frames are those of x
         active = math.isfinite(f) and f > tol
         k = 0
         while active and k < iters:
@@ -526,47 +573,33 @@ def _newton_kernel(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, p_p
                     moved = True
                     break
                 step *= 0.5
+            fresh = moved
             active = moved and f > tol  # no step reduced the residual: stalled
         f_out[n] = f
         n_out[n] = k
+        if emit:
+            if not fresh:
+                _eval(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, p_po, E_perp, jint,
+                      R_or, p_or, ax1, ax2, ind, x, True, F, J, pp, pc, Rp, Rc, Rm, c6, V, S)
+            _emit(n, F, J, pp, pc, Rp, Rc, Rm, c6, S, A, piv, b, PP, PC, RP, RC, RM, C6, RPL, FF, RCOND)
 
 
 @_jit
 def _frames_kernel(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, p_po, E_perp,
                    jint, R_or, p_or, ax1, ax2, IND, X, PP, PC, RP, RC, RM, C6, RPL, FF, RCOND):
     n_x, n_res = dims[3], dims[4]
-    J = np.empty((n_res, n_x))
+    nJ = jint.shape[0]
+    pp, pc = np.empty((nJ, 3)), np.empty((nJ, 3))
+    Rp, Rc, Rm = np.empty((nJ, 3, 3)), np.empty((nJ, 3, 3)), np.empty((nJ, 3, 3))
+    c6, V, S = np.empty(6), np.empty((5, 3)), np.zeros((6, 3, 3))
+    F, J = np.empty(n_res), np.empty((n_res, n_x))
     A = np.empty((n_x, n_x))
     piv = np.empty(n_x, np.int64)
     b = np.empty(n_x)
-    V, S = np.empty((5, 3)), np.zeros((6, 3, 3))
     for n in range(IND.shape[0]):
         _eval(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, p_po, E_perp, jint, R_or,
-              p_or, ax1, ax2, IND[n], X[n], True, FF[n], J, PP[n], PC[n], RP[n], RC[n], RM[n],
-              C6[n], V, S)
-        for i in range(3):
-            for k in range(3):
-                RPL[n, i, k] = S[4, i, k]
-        # rcond = 1 / (|J|_F |J^-1|_F); 0 where J is singular, not square or not finite
-        RCOND[n] = 0.0
-        if n_res != n_x:
-            continue
-        A[:, :] = J
-        if not _lu(A, piv):
-            continue
-        nj = 0.0
-        for i in range(n_res):
-            for c in range(n_x):
-                nj += J[i, c] * J[i, c]
-        ni = 0.0
-        for c in range(n_x):
-            b[:] = 0.0
-            b[c] = 1.0
-            _lu_solve(A, piv, b)
-            for i in range(n_x):
-                ni += b[i] * b[i]
-        r = 1.0 / (math.sqrt(nj) * math.sqrt(ni))
-        RCOND[n] = r if math.isfinite(r) else 0.0
+              p_or, ax1, ax2, IND[n], X[n], True, F, J, pp, pc, Rp, Rc, Rm, c6, V, S)
+        _emit(n, F, J, pp, pc, Rp, Rc, Rm, c6, S, A, piv, b, PP, PC, RP, RC, RM, C6, RPL, FF, RCOND)
 
 
 @_jit
@@ -654,10 +687,11 @@ def residuals(ks: KernelSpec, ind, x, jac: bool = True):
     return (F, J) if jac else F
 
 
-def newton(ks: KernelSpec, ind, x0, iters: int = 30, tol: float | None = None):
+def newton(ks: KernelSpec, ind, x0, iters: int = 30, tol: float | None = None, with_frames: bool = False):
     """Newton iteration of N poses (see the module doc) from ``x0`` (N, n_x), at ``ind`` (N,
     n_ind). Returns (x (N, n_x), converged (N,) bool: max |F| <= tol, f (N,) max |F|, steps (N,)
-    int). ``tol`` defaults to 1e-3 ``tolerances.closure_position_m``."""
+    int), and with ``with_frames`` also the :class:`KernelFrames` at x (as :func:`frames`).
+    ``tol`` defaults to 1e-3 ``tolerances.closure_position_m``."""
     spec = ks.spec
     tol = 1e-3 * _tol.closure_position_m if tol is None else float(tol)
     ind = _batch(ind, len(spec.ind_index))
@@ -665,7 +699,11 @@ def newton(ks: KernelSpec, ind, x0, iters: int = 30, tol: float | None = None):
     N = ind.shape[0]
     f = np.empty(N)
     steps = np.empty(N, np.int64)
-    _newton_kernel(*ks.args, ind, x, int(iters), tol, f, steps)
+    out = _frames_out(ks, N if with_frames else 1)
+    _newton_kernel(*ks.args, ind, x, int(iters), tol, f, steps, with_frames, *_out_args(out))
+    if with_frames:
+        out.p = out.coords[:, :3].copy()
+        return x, f <= tol, f, steps, out
     return x, f <= tol, f, steps
 
 
@@ -687,6 +725,11 @@ class KernelFrames:
     F: np.ndarray
     rcond: np.ndarray
 
+    def put(self, rows: np.ndarray, other: "KernelFrames") -> None:
+        """Replace the poses ``rows`` by those of ``other`` (len(rows) poses)."""
+        for name in ("p_parent", "p_child", "R_parent", "R_child", "R_mid", "p", "R", "coords", "F", "rcond"):
+            getattr(self, name)[rows] = getattr(other, name)
+
     def limb(self, ks: KernelSpec, i: int):
         """Limb ``i``'s frames (pp, pc, Rp, Rc, Rm), lists per joint of (N, 3) / (N, 3, 3)."""
         a, b = ks.joint_range[i]
@@ -694,17 +737,25 @@ class KernelFrames:
                      for arr in (self.p_parent, self.p_child, self.R_parent, self.R_child, self.R_mid))
 
 
+def _frames_out(ks: KernelSpec, N: int) -> KernelFrames:
+    nJ, n_res = ks.n_joints, ks.spec.n_res
+    return KernelFrames(p_parent=np.empty((N, nJ, 3)), p_child=np.empty((N, nJ, 3)),
+                        R_parent=np.empty((N, nJ, 3, 3)), R_child=np.empty((N, nJ, 3, 3)),
+                        R_mid=np.empty((N, nJ, 3, 3)), p=None, R=np.empty((N, 3, 3)),
+                        coords=np.empty((N, 6)), F=np.empty((N, n_res)), rcond=np.empty(N))
+
+
+def _out_args(out: KernelFrames) -> tuple:
+    return (out.p_parent, out.p_child, out.R_parent, out.R_child, out.R_mid, out.coords, out.R, out.F,
+            out.rcond)
+
+
 def frames(ks: KernelSpec, ind, x) -> KernelFrames:
     """Frames, residuals and rcond (1 / (|J|_F |J^-1|_F)) at ``ind`` (N, n_ind), ``x`` (N, n_x)."""
     spec = ks.spec
     ind, x = _batch(ind, len(spec.ind_index)), _batch(x, spec.n_x)
-    N, nJ = ind.shape[0], ks.n_joints
-    out = KernelFrames(p_parent=np.empty((N, nJ, 3)), p_child=np.empty((N, nJ, 3)),
-                       R_parent=np.empty((N, nJ, 3, 3)), R_child=np.empty((N, nJ, 3, 3)),
-                       R_mid=np.empty((N, nJ, 3, 3)), p=None, R=np.empty((N, 3, 3)),
-                       coords=np.empty((N, 6)), F=np.empty((N, spec.n_res)), rcond=np.empty(N))
-    _frames_kernel(*ks.args, ind, x, out.p_parent, out.p_child, out.R_parent, out.R_child, out.R_mid,
-                   out.coords, out.R, out.F, out.rcond)
+    out = _frames_out(ks, ind.shape[0])
+    _frames_kernel(*ks.args, ind, x, *_out_args(out))
     out.p = out.coords[:, :3].copy()
     return out
 

@@ -184,8 +184,9 @@ def solve_batch(robot, ind: np.ndarray, *, fallback: bool = True, lanes: bool = 
     ind_safe = np.where(finite[:, None], ind, home_ind)
     x[:, :spec.n_dep] = _kernel.dependent_guess(ks, ind_safe)
     x[~finite] = home_x
-    x, _, f, _ = _kernel.newton(ks, ind_safe, x, MAX_NEWTON)
+    x, _, f, _, fr = _kernel.newton(ks, ind_safe, x, MAX_NEWTON, with_frames=True)
     bad = np.flatnonzero(~(f <= ACCEPT) & finite)
+    changed = bad  # the poses whose x the retries below may change
     messages: dict = {}
     if bad.size:  # continuation from home
         xb = np.repeat(home_x[None, :], bad.size, axis=0)
@@ -212,7 +213,8 @@ def solve_batch(robot, ind: np.ndarray, *, fallback: bool = True, lanes: bool = 
     reached = (f <= ACCEPT) & finite
     for i in np.flatnonzero(~reached):
         messages.setdefault(int(i), "pose out of reach: the loops do not close")
-    fr = _kernel.frames(ks, ind_safe, x)
+    if changed.size:
+        fr.put(changed, _kernel.frames(ks, ind_safe[changed], x[changed]))
     p, R, c6 = fr.p, fr.R, fr.coords
     p_ref = p + _mv(R, np.asarray(robot.platform.reference_point, float))
     if lanes:
@@ -221,7 +223,7 @@ def solve_batch(robot, ind: np.ndarray, *, fallback: bool = True, lanes: bool = 
                         frames=fr)
         bp.lanes = _lane_frames(ks, fr)
         return bp
-    limbs = [_limb_state(ls, fr.limb(ks, i), x[:, ls.x_offset:ls.x_offset + ls.n_vars], p, R)
+    limbs = [_limb_state(ls, fr, ks.joint_range[i], x[:, ls.x_offset:ls.x_offset + ls.n_vars], p, R)
              for i, ls in enumerate(spec.limbs)]
     stroke = _stroke_check(spec, limbs, reached, messages)
     return BatchPoses(spec=spec, ind=ind, coords=c6, x=x, p_platform=p, R_platform=R, p_ref=p_ref,
@@ -231,9 +233,9 @@ def solve_batch(robot, ind: np.ndarray, *, fallback: bool = True, lanes: bool = 
 
 def _lane_frames(ks, fr):
     """The frames in the batch-last layout: vectors as lists of 3 (N,) arrays, matrices as
-    3 x 3 nested lists."""
-    vec = lambda a: [np.ascontiguousarray(a[:, i]) for i in range(3)]  # noqa: E731
-    mat = lambda a: [[np.ascontiguousarray(a[:, i, k]) for k in range(3)] for i in range(3)]  # noqa: E731
+    3 x 3 nested lists (views into the stacked frames)."""
+    vec = lambda a: [a[:, i] for i in range(3)]  # noqa: E731
+    mat = lambda a: [[a[:, i, k] for k in range(3)] for i in range(3)]  # noqa: E731
     limbs = []
     for i in range(len(ks.spec.limbs)):
         pp, pc, Rp, Rc, Rm = fr.limb(ks, i)
@@ -304,38 +306,42 @@ def _element_frame_b(start, end, R_child, y_axis):
     return np.where((L > 1e-12)[:, None, None], out, R_child)
 
 
-def _limb_state(ls: LimbSpec, fr, q: np.ndarray, p: np.ndarray, R: np.ndarray) -> BatchLimb:
-    pp, pc, Rp, Rc, Rm = (list(a) for a in fr)
+def _limb_state(ls: LimbSpec, fr, rows: tuple, q: np.ndarray, p: np.ndarray, R: np.ndarray) -> BatchLimb:
+    """The limb's stacked state from the kernel's frames ``fr`` (its joints ``rows`` =
+    [start, stop) of the flattened joints), joint variables q and the platform frame."""
+    a, b = rows
+    pp, pc = fr.p_parent[:, a:b].copy(), fr.p_child[:, a:b].copy()
+    Rp, Rc, Rm = fr.R_parent[:, a:b].copy(), fr.R_child[:, a:b].copy(), fr.R_mid[:, a:b].copy()
     R_A = R @ ls.R_po
     p_A = p + _mv(R, ls.p_po)
     last = len(ls.joints) - 1
     for k in telescopic_joints(ls.limb):
-        pc[k] = pp[k]  # a telescopic joint's centre is its gland (see kinematics.telescopic)
+        pc[:, k] = pp[:, k]  # a telescopic joint's centre is its gland (see kinematics.telescopic)
     js = ls.closing
-    pc[last], Rc[last] = p_A, R_A
-    Rm[last] = _closing_mid(js, Rp[last], R_A)
+    pc[:, last], Rc[:, last] = p_A, R_A
+    Rm[:, last] = _closing_mid(js, Rp[:, last], R_A)
     k_l = limb_frame_index(ls.limb)
-    R_spring, R_spring_rot = zip(*(spring_rotations(jsk.joint, Rp[k], Rc[k], Rm[k], Rc[k_l])
+    R_spring, R_spring_rot = zip(*(spring_rotations(jsk.joint, Rp[:, k], Rc[:, k], Rm[:, k], Rc[:, k_l])
                                    for k, jsk in enumerate(ls.joints)))
     starts, ends, Rl = [], [], []
     for k, link in enumerate(ls.limb.links):
-        start = pc[k]
-        end = pc[k + 1] if k + 1 == last else pp[k + 1]
+        start = pc[:, k]
+        end = pc[:, k + 1] if k + 1 == last else pp[:, k + 1]
         starts.append(start)
         ends.append(end)
         if isinstance(link, ElasticLink):
-            Rl.append(_element_frame_b(start, end, Rc[k], link.y_axis))
+            Rl.append(_element_frame_b(start, end, Rc[:, k], link.y_axis))
         else:
-            Rl.append(Rc[k])
+            Rl.append(Rc[:, k])
     st = lambda a: np.ascontiguousarray(np.stack(a, axis=1))  # noqa: E731
     N = p.shape[0]
     Rs = st(R_spring)
     Rs_rot = Rs if all(a is b for a, b in zip(R_spring, R_spring_rot)) else st(R_spring_rot)
-    return BatchLimb(name=ls.name, p_parent=st(pp), p_child=st(pc), R_parent=st(Rp), R_child=st(Rc),
-                     R_mid=st(Rm), R_spring=Rs, R_spring_rot=Rs_rot, q=q.copy(),
+    return BatchLimb(name=ls.name, p_parent=pp, p_child=pc, R_parent=Rp, R_child=Rc,
+                     R_mid=Rm, R_spring=Rs, R_spring_rot=Rs_rot, q=q.copy(),
                      link_start=st(starts) if starts else np.zeros((N, 0, 3)),
                      link_end=st(ends) if ends else np.zeros((N, 0, 3)),
-                     R_link=st(Rl) if Rl else np.zeros((N, 0, 3, 3)), R_limb=np.array(Rc[k_l]))
+                     R_link=st(Rl) if Rl else np.zeros((N, 0, 3, 3)), R_limb=Rc[:, k_l].copy())
 
 
 def pose_from_batch(robot, bp: BatchPoses, i: int):
