@@ -224,26 +224,3 @@ def test_batch_kinematics_equals_closure(name, request):
         for lf, bl in zip(ev.frames, bp.limbs):
             assert np.allclose(np.array(lf.R_parent), bl.R_parent[i], rtol=0, atol=1e-14)
             assert np.allclose(np.array(lf.p_parent), bl.p_parent[i], rtol=0, atol=1e-14)
-
-
-def test_lane_chunk_equals_stacked(z3, monkeypatch):
-    """The chunk solve (statics, stiffness, frequencies) on the lane loop closure against the
-    generic stacked one, unreachable poses included."""
-    from pkm_ked.solvers.sweep import fastkin
-
-    ind = np.vstack([random_ind(z3, 300, 43), [[0.3, np.radians(170.0), 0.875]]])
-    for modal, cb in (("full", None), ("reduced", 6)):
-        plan = make_plan(z3, ("displacement", "reactions", "stiffness", "frequencies"), 6, modal=modal,
-                         cb_modes=cb)
-        a = solve_chunk(plan, ind)
-        monkeypatch.setattr(fastkin, "ENABLED", False)
-        b = solve_chunk(plan, ind)
-        monkeypatch.setattr(fastkin, "ENABLED", True)
-        assert np.array_equal(a["status"], b["status"]) and a["status"][-1] == 1
-        for k in ("displacement", "stiffness", "reaction_base", "reaction_joint", "frequencies"):
-            x, y = a[k], b[k]
-            assert np.array_equal(np.isnan(x), np.isnan(y)), k
-            m = ~np.isnan(y)
-            axes = tuple(range(1, y.ndim))
-            scale = np.max(np.abs(np.where(m, y, 0.0)), axis=axes, keepdims=True)
-            assert np.all(np.abs(np.where(m, x - y, 0.0)) <= 1e-11 * scale), k

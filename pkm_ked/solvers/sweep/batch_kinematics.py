@@ -135,8 +135,6 @@ class BatchPoses:
     rcond: np.ndarray
     limbs: list
     messages: dict
-    #: lane frames (see solve_batch(lanes=True)); None otherwise
-    lanes: object = None
     #: (N,) True where a telescopic joint is outside its stroke (None: not checked, no limbs)
     stroke: np.ndarray | None = None
     #: the kernel's frames at the solution (:class:`pkm_ked.kinematics.kernel.KernelFrames`)
@@ -171,9 +169,8 @@ def solve_batch(robot, ind: np.ndarray, *, fallback: bool = True, lanes: bool = 
     """Solve the loop closure of N poses given their independent coordinates ``ind``
     (N, n_ind) in ``robot.pose_spec.independent`` order (SI). See the module doc.
 
-    ``lanes``: skip the per-limb stacked states (``limbs`` is then empty) and attach the
-    frames in the batch-last layout as ``bp.lanes`` = (per limb (pp, pc, Rp, Rc, Rm) lists
-    per joint of lane vectors / nested lists, platform p, R) instead."""
+    ``lanes``: skip the per-limb stacked states (``limbs`` is then empty, ``stroke`` None;
+    the kernel's frames are in ``frames``) for callers that need the solution only."""
     spec = compile_robot(robot)
     ks = kernel_spec(spec)
     ind = np.ascontiguousarray(np.asarray(ind, dtype=float).reshape(-1, len(spec.ind_index)))
@@ -218,30 +215,15 @@ def solve_batch(robot, ind: np.ndarray, *, fallback: bool = True, lanes: bool = 
     p, R, c6 = fr.p, fr.R, fr.coords
     p_ref = p + _mv(R, np.asarray(robot.platform.reference_point, float))
     if lanes:
-        bp = BatchPoses(spec=spec, ind=ind, coords=c6, x=x, p_platform=p, R_platform=R, p_ref=p_ref,
-                        reached=reached, residual=f, rcond=fr.rcond, limbs=[], messages=messages,
-                        frames=fr)
-        bp.lanes = _lane_frames(ks, fr)
-        return bp
+        return BatchPoses(spec=spec, ind=ind, coords=c6, x=x, p_platform=p, R_platform=R, p_ref=p_ref,
+                          reached=reached, residual=f, rcond=fr.rcond, limbs=[], messages=messages,
+                          frames=fr)
     limbs = [_limb_state(ls, fr, ks.joint_range[i], x[:, ls.x_offset:ls.x_offset + ls.n_vars], p, R)
              for i, ls in enumerate(spec.limbs)]
     stroke = _stroke_check(spec, limbs, reached, messages)
     return BatchPoses(spec=spec, ind=ind, coords=c6, x=x, p_platform=p, R_platform=R, p_ref=p_ref,
                       reached=reached, residual=f, rcond=fr.rcond, limbs=limbs, messages=messages,
                       stroke=stroke, frames=fr)
-
-
-def _lane_frames(ks, fr):
-    """The frames in the batch-last layout: vectors as lists of 3 (N,) arrays, matrices as
-    3 x 3 nested lists (views into the stacked frames)."""
-    vec = lambda a: [a[:, i] for i in range(3)]  # noqa: E731
-    mat = lambda a: [[a[:, i, k] for k in range(3)] for i in range(3)]  # noqa: E731
-    limbs = []
-    for i in range(len(ks.spec.limbs)):
-        pp, pc, Rp, Rc, Rm = fr.limb(ks, i)
-        limbs.append(([vec(a) for a in pp], [vec(a) for a in pc], [mat(a) for a in Rp],
-                      [mat(a) for a in Rc], [mat(a) for a in Rm]))
-    return limbs, vec(fr.p), mat(fr.R)
 
 
 def _stroke_check(spec, limbs, reached, messages) -> np.ndarray:
