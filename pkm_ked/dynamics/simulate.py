@@ -48,7 +48,6 @@ from dataclasses import dataclass
 from types import SimpleNamespace
 
 import numpy as np
-import scipy.linalg as sla
 from scipy.interpolate import CubicSpline
 
 from ..clearance.jit import ENABLED as _JIT, jit as _jit
@@ -149,34 +148,45 @@ class _KnotModel:
         lo = max(int(np.searchsorted(x, span[0], side="right")) - 1, 0)
         hi = min(int(np.searchsorted(x, span[1], side="left")), x.size - 1)
         hi = max(hi, lo + 1)
-        c = -np.einsum("mf,kif->kim", H, feats.c[:, lo:hi])  # (4, pieces, m), as PPoly's
-        # per piece p: f = [dx^3, dx^2, dx, 1, w] @ B[p], dx = t - x_p (the wrench map and the
-        # weights in the same product: one BLAS call per piece and block)
-        m = self.omega.size
-        self.x = x[lo:hi + 1]
-        self.B = np.empty((c.shape[1], 10, m))
-        self.B[:, :4] = np.swapaxes(c, 0, 1)
-        self.B[:, 3] += self.g
-        self.B[:, 4:] = self.W.T
+        self.x, self.feats_c = x[lo:hi + 1], feats.c[:, lo:hi]
+        self.B = _pieces(-H, self.feats_c, self.g, self.W)
         self.prop = ModalPropagator(self.omega, self.zeta, dt, par)
 
     def loads(self, w, t):
         """Modal loads (L, m), time-major: weights + wrench w (L, 6) at the reference point -
-        inertia of the rigid motion at times t (L,), sorted (the piecewise cubic extrapolated
-        beyond the segment's pieces, as scipy's PPoly)."""
-        piece = np.clip(np.searchsorted(self.x, t, side="right") - 1, 0, self.B.shape[0] - 1)
-        cut = np.concatenate([[0], np.flatnonzero(np.diff(piece)) + 1, [t.size]])
-        f = np.empty((t.size, self.B.shape[2]))
-        A = np.empty((t.size, 10))
-        dx = t - self.x[piece]
-        A[:, 2] = dx
-        A[:, 1] = dx * dx
-        A[:, 0] = A[:, 1] * dx
-        A[:, 3] = 1.0
-        A[:, 4:] = w
-        for a, b in zip(cut[:-1], cut[1:]):
-            np.matmul(A[a:b], self.B[piece[a]], out=f[a:b])
-        return f
+        inertia of the rigid motion at times t (L,), sorted, within the segment."""
+        return _piecewise(self.x, self.B, t, w)
+
+
+def _pieces(A, c, const, Aw):
+    """B (pieces, 10, k) of :func:`_piecewise` for A phi(t) + const + Aw w: A (k, n_feat) on
+    the features' cubic pieces c (4, pieces, n_feat) (scipy's PPoly layout), const (k,), Aw
+    (k, 6) on the wrench."""
+    B = np.empty((c.shape[1], 10, A.shape[0]))
+    B[:, :4] = np.swapaxes(np.einsum("jf,kif->kij", A, c), 0, 1)
+    B[:, 3] += const
+    B[:, 4:] = Aw.T
+    return B
+
+
+def _piecewise(x, B, t, w):
+    """(L, k) at the sorted times t (L,): per spline piece p (breakpoints x) the row
+    [dx^3, dx^2, dx, 1, w] @ B[p], dx = t - x_p, w (L, 6) the wrench: a linear map of the
+    features' cubic spline, a constant and the wrench in one BLAS product per piece (the
+    pieces beyond the ends extrapolated, as scipy's PPoly)."""
+    piece = np.clip(np.searchsorted(x, t, side="right") - 1, 0, B.shape[0] - 1)
+    cut = np.concatenate([[0], np.flatnonzero(np.diff(piece)) + 1, [t.size]])
+    f = np.empty((t.size, B.shape[2]))
+    A = np.empty((t.size, 10))
+    dx = t - x[piece]
+    A[:, 2] = dx
+    A[:, 1] = dx * dx
+    A[:, 0] = A[:, 1] * dx
+    A[:, 3] = 1.0
+    A[:, 4:] = w
+    for a, b in zip(cut[:-1], cut[1:]):
+        np.matmul(A[a:b], B[piece[a]], out=f[a:b])
+    return f
 
 
 def _modes_batch(M, K):
@@ -826,21 +836,22 @@ class _Reactions:
             RDPsi = damp[1][0] * RMPsi + damp[1][1] * RKPsi
         else:
             RDPsi = RMPsi * (2.0 * km.zeta * km.omega)[None, :]
-        self.Aq = Ru @ Psi - RKPsi
-        self.Aqd = -RDPsi
-        self.Aqdd = -RMPsi
+        # [Aq | Aqd | Aqdd] on the states (q, qd, qdd) stacked as the propagator keeps them
+        self.AxT = np.ascontiguousarray(np.hstack([Ru @ Psi - RKPsi, -RDPsi, -RMPsi]).T)
         QsFB = Ru @ Ys - RKYs + RFB
-        self.r0, self.r0_s = RFB[:, 0].copy(), QsFB[:, 0]
-        self.Aw, self.Aw_s = RFB[:, 1:].copy(), QsFB[:, 1:]
-        self.Aphi = -RMG
+        # the rigid inertia -RS M G phi(t), the weights and the wrench, on the segment's pieces
+        self.x, self.B = km.x, _pieces(-RMG, km.feats_c, RFB[:, 0], RFB[:, 1:])
+        self.r0_s, self.AwT_s = QsFB[:, 0].copy(), np.ascontiguousarray(QsFB[:, 1:].T)
 
-    def __call__(self, q, qd, qdd, w, phi):
-        """Total and dynamic reactions (L, J, 6) at L instants."""
-        tot = (self.Aq @ q + self.Aqd @ qd + self.Aqdd @ qdd + self.Aw @ w.T
-               + self.Aphi @ phi.T + self.r0[:, None])
-        st = self.Aw_s @ w.T + self.r0_s[:, None]
-        L = q.shape[1]
-        return tot.T.reshape(L, -1, 6), (tot - st).T.reshape(L, -1, 6)
+    def __call__(self, kept, w, t):
+        """Total and dynamic reactions (L, J, 6) at L instants t (s) of the segment: ``kept``
+        (L, 3, m) the modal states there (q, qd, qdd), ``w`` (L, 6) the wrench."""
+        L = kept.shape[0]
+        tot = kept.reshape(L, -1) @ self.AxT
+        tot += _piecewise(self.x, self.B, t, w)
+        st = w @ self.AwT_s
+        st += self.r0_s
+        return tot.reshape(L, -1, 6), (tot - st).reshape(L, -1, 6)
 
 
 # ------------------------------------------------------------------ simulate
@@ -881,8 +892,6 @@ def simulate(robot, trajectory, t_end, dt, *, damping="file", method: str = "new
     run of :func:`pkm_ked.clearance.ked.simulate_clearance` (``clearance_options``: its
     :class:`~pkm_ked.clearance.ked.ClearanceOptions`); False (default): this linear path.
     """
-    from ..solvers.matrices import matrices
-
     if clearance is not False and clearance is not None:
         from ..clearance.ked import simulate_clearance
 
@@ -975,14 +984,14 @@ def simulate(robot, trajectory, t_end, dt, *, damping="file", method: str = "new
         w, more = chain_loads.block(t)
         return model.loads(w, t), dict(w=w, more=more, t=t)
 
-    def save(model, qk, qdk, qddk, ld, idx):
+    def save(model, kept, ld, idx):
         """Save the instants ``idx`` (indices into the block ``ld``: its times, wrench and
-        ``more``) with the modal states qk, qdk, qddk (m, len(idx)) there."""
+        ``more``) with the modal states ``kept`` (len(idx), 3, m) there (q, qd, qdd)."""
         if idx.size == 0:
             return
         vals = {}
         w_tot, r_tool = ld["more"](idx)
-        u6 = (model.Psi[:6] @ qk).T
+        u6 = kept[:, 0] @ model.Psi[:6].T
         if "platform" in outputs:
             vals["platform_translation"], vals["platform_rotation"] = u6[:, :3], u6[:, 3:]
         if has_tool:
@@ -991,7 +1000,7 @@ def simulate(robot, trajectory, t_end, dt, *, damping="file", method: str = "new
             w = w_tot
             vals["wrench_force"], vals["wrench_moment"] = w[:, :3], w[:, 3:]
         if model.reactions is not None:
-            tot, dyn = model.reactions(qk, qdk, qddk, ld["w"][idx], feats(ld["t"][idx]))
+            tot, dyn = model.reactions(kept, ld["w"][idx], ld["t"][idx])
             vals["reaction_force"], vals["reaction_moment"] = tot[..., :3], tot[..., 3:]
             vals["reaction_force_dynamic"], vals["reaction_moment_dynamic"] = (dyn[..., :3],
                                                                                dyn[..., 3:])
@@ -1013,7 +1022,7 @@ def simulate(robot, trajectory, t_end, dt, *, damping="file", method: str = "new
             if x is None:  # the initial state, saved as the first instant
                 q0 = f[0] / model.omega**2 if initial == "static" else np.zeros(f.shape[1])
                 x = np.stack([q0, np.zeros_like(q0), f[0] - model.omega**2 * q0], axis=1)
-                save(model, x[:, :1], x[:, 1:2], x[:, 2:3], ld, np.array([0]))
+                save(model, x.T[None], ld, np.array([0]))
             elif model is not prev:  # a knot: carry the state over to the new modes
                 # the quasi-static part is the new model's own (K_new^-1 F); the dynamic
                 # remainder and the velocity are projected (M-orthogonally) as fields
@@ -1027,8 +1036,7 @@ def simulate(robot, trajectory, t_end, dt, *, damping="file", method: str = "new
             prev = model
             first = (-(s0 + 1)) % stride + 1  # the block's first saved step (1: step s0 + 1)
             kept, x = model.prop.run_kept(x, f, first, stride)
-            save(model, kept[:, 0].T, kept[:, 1].T, kept[:, 2].T, ld,
-                 first + stride * np.arange(kept.shape[0]))
+            save(model, kept, ld, first + stride * np.arange(kept.shape[0]))
             prev_f_end = f[-1]
             done += s1 - s0
             if progress is not None:
