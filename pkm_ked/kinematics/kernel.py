@@ -224,8 +224,13 @@ def _log_so3(A, a, out, k):
 def _euler(conv, a0, a1, a2, S, r, e):
     """S[r]: platform rotation, S[e]: Euler rate matrix (as rotations.euler_matrix /
     euler_rate_matrix)."""
-    c0, s0, c1, s1 = math.cos(a0), math.sin(a0), math.cos(a1), math.sin(a1)
-    c2, s2 = math.cos(a2), math.sin(a2)
+    _euler_cs(conv, math.cos(a0), math.sin(a0), math.cos(a1), math.sin(a1), math.cos(a2), math.sin(a2),
+              S, r, e)
+
+
+@_jit
+def _euler_cs(conv, c0, s0, c1, s1, c2, s2, S, r, e):
+    """:func:`_euler` from the angles' cosines and sines."""
     if conv == 0:  # ZXZ
         S[r, 0, 0], S[r, 0, 1], S[r, 0, 2] = c0 * c2 - s0 * c1 * s2, -c0 * s2 - s0 * c1 * c2, s0 * s1
         S[r, 1, 0], S[r, 1, 1], S[r, 1, 2] = s0 * c2 + c0 * c1 * s2, -s0 * s2 + c0 * c1 * c2, -c0 * s1
@@ -615,15 +620,20 @@ def _dep_guess_kernel(conv, cols, R_ref, C6, out):
     g = np.empty(k)
     piv = np.empty(k, np.int64)
     n_grid = 8 ** k
+    cg, sg = np.empty(8), np.empty(8)  # the grid's cosines and sines, the same at every pose
+    for v in range(8):
+        cg[v], sg[v] = math.cos(v * (math.pi / 4) - math.pi), math.sin(v * (math.pi / 4) - math.pi)
+    cs = np.empty((3, 2))
     for n in range(C6.shape[0]):
+        for i in range(3):  # the independent angles' (the dependent ones overwritten below)
+            cs[i, 0], cs[i, 1] = math.cos(C6[n, 3 + i]), math.sin(C6[n, 3 + i])
         best, best_g = np.inf, 0
         for gi in range(n_grid):
-            a[0], a[1], a[2] = C6[n, 3], C6[n, 4], C6[n, 5]
             r = gi
             for m in range(k - 1, -1, -1):
-                a[cols[m]] = (r % 8) * (math.pi / 4) - math.pi
+                cs[cols[m], 0], cs[cols[m], 1] = cg[r % 8], sg[r % 8]
                 r //= 8
-            _euler(conv, a[0], a[1], a[2], S, 0, 1)
+            _euler_cs(conv, cs[0, 0], cs[0, 1], cs[1, 0], cs[1, 1], cs[2, 0], cs[2, 1], S, 0, 1)
             cost = 0.0
             for i in range(3):
                 for c in range(3):
@@ -637,7 +647,9 @@ def _dep_guess_kernel(conv, cols, R_ref, C6, out):
             a[cols[m]] = (r % 8) * (math.pi / 4) - math.pi
             r //= 8
         for _it in range(8):
-            _euler(conv, a[0], a[1], a[2], S, 0, 1)
+            for m in range(k):
+                cs[cols[m], 0], cs[cols[m], 1] = math.cos(a[cols[m]]), math.sin(a[cols[m]])
+            _euler_cs(conv, cs[0, 0], cs[0, 1], cs[1, 0], cs[1, 1], cs[2, 0], cs[2, 1], S, 0, 1)
             for m in range(k):  # dR/da = hat(E[:, col]) R
                 e0, e1, e2 = E[0, cols[m]], E[1, cols[m]], E[2, cols[m]]
                 for c in range(3):
