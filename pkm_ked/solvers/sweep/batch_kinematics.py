@@ -97,7 +97,8 @@ class BatchLimb:
     ``p_parent``, ``p_child`` (N, nj, 3): the joint frame's origin and the joint centre;
     ``R_parent``, ``R_child``, ``R_mid``, ``R_spring`` (N, nj, 3, 3); ``R_spring_rot`` (N, nj,
     3, 3) the rotational springs' frames (``R_spring``: the translational ones'); ``q`` (N, n_vars);
-    ``link_start``, ``link_end`` (N, nl, 3), ``R_link`` (N, nl, 3, 3); ``R_limb`` (N, 3, 3)."""
+    ``link_start``, ``link_end`` (N, nl, 3), ``R_link`` (N, nl, 3, 3) (None when solved
+    without links, see :func:`solve_batch`); ``R_limb`` (N, 3, 3)."""
 
     name: str
     p_parent: np.ndarray
@@ -107,9 +108,9 @@ class BatchLimb:
     R_mid: np.ndarray
     R_spring: np.ndarray
     q: np.ndarray
-    link_start: np.ndarray
-    link_end: np.ndarray
-    R_link: np.ndarray
+    link_start: np.ndarray | None
+    link_end: np.ndarray | None
+    R_link: np.ndarray | None
     R_limb: np.ndarray
     R_spring_rot: np.ndarray
 
@@ -165,12 +166,16 @@ def _home(spec: RobotSpec):
     return hit[1], hit[2]
 
 
-def solve_batch(robot, ind: np.ndarray, *, fallback: bool = True, lanes: bool = False) -> BatchPoses:
+def solve_batch(robot, ind: np.ndarray, *, fallback: bool = True, lanes: bool = False,
+                links: bool = True) -> BatchPoses:
     """Solve the loop closure of N poses given their independent coordinates ``ind``
     (N, n_ind) in ``robot.pose_spec.independent`` order (SI). See the module doc.
 
     ``lanes``: skip the per-limb stacked states (``limbs`` is then empty, ``stroke`` None;
-    the kernel's frames are in ``frames``) for callers that need the solution only."""
+    the kernel's frames are in ``frames``) for callers that need the solution only.
+    ``links`` False: the limbs' link fields (``link_start``, ``link_end``, ``R_link``) are None,
+    for callers that read only the joints' frames (a robot with a telescopic joint always gets
+    them: its stroke check reads them)."""
     spec = compile_robot(robot)
     ks = kernel_spec(spec)
     ind = np.ascontiguousarray(np.asarray(ind, dtype=float).reshape(-1, len(spec.ind_index)))
@@ -218,7 +223,8 @@ def solve_batch(robot, ind: np.ndarray, *, fallback: bool = True, lanes: bool = 
         return BatchPoses(spec=spec, ind=ind, coords=c6, x=x, p_platform=p, R_platform=R, p_ref=p_ref,
                           reached=reached, residual=f, rcond=fr.rcond, limbs=[], messages=messages,
                           frames=fr)
-    limbs = [_limb_state(ls, fr, ks.joint_range[i], x[:, ls.x_offset:ls.x_offset + ls.n_vars], p, R)
+    links = links or any(telescopic_joints(ls.limb) for ls in spec.limbs)
+    limbs = [_limb_state(ls, fr, ks.joint_range[i], x[:, ls.x_offset:ls.x_offset + ls.n_vars], p, R, links)
              for i, ls in enumerate(spec.limbs)]
     stroke = _stroke_check(spec, limbs, reached, messages)
     return BatchPoses(spec=spec, ind=ind, coords=c6, x=x, p_platform=p, R_platform=R, p_ref=p_ref,
@@ -288,12 +294,16 @@ def _element_frame_b(start, end, R_child, y_axis):
     return np.where((L > 1e-12)[:, None, None], out, R_child)
 
 
-def _limb_state(ls: LimbSpec, fr, rows: tuple, q: np.ndarray, p: np.ndarray, R: np.ndarray) -> BatchLimb:
+def _limb_state(ls: LimbSpec, fr, rows: tuple, q: np.ndarray, p: np.ndarray, R: np.ndarray,
+                links: bool = True) -> BatchLimb:
     """The limb's stacked state from the kernel's frames ``fr`` (its joints ``rows`` =
-    [start, stop) of the flattened joints), joint variables q and the platform frame."""
+    [start, stop) of the flattened joints), joint variables q and the platform frame;
+    ``links`` False: without the link fields (None)."""
     a, b = rows
-    pp, pc = fr.p_parent[:, a:b].copy(), fr.p_child[:, a:b].copy()
-    Rp, Rc, Rm = fr.R_parent[:, a:b].copy(), fr.R_child[:, a:b].copy(), fr.R_mid[:, a:b].copy()
+    # the parent frames are read only (views of the kernel's); the child and middle frames
+    # of the closing joint are replaced below (copies)
+    pp, pc = fr.p_parent[:, a:b], fr.p_child[:, a:b].copy()
+    Rp, Rc, Rm = fr.R_parent[:, a:b], fr.R_child[:, a:b].copy(), fr.R_mid[:, a:b].copy()
     R_A = R @ ls.R_po
     p_A = p + _mv(R, ls.p_po)
     last = len(ls.joints) - 1
@@ -306,7 +316,7 @@ def _limb_state(ls: LimbSpec, fr, rows: tuple, q: np.ndarray, p: np.ndarray, R: 
     R_spring, R_spring_rot = zip(*(spring_rotations(jsk.joint, Rp[:, k], Rc[:, k], Rm[:, k], Rc[:, k_l])
                                    for k, jsk in enumerate(ls.joints)))
     starts, ends, Rl = [], [], []
-    for k, link in enumerate(ls.limb.links):
+    for k, link in enumerate(ls.limb.links if links else ()):
         start = pc[:, k]
         end = pc[:, k + 1] if k + 1 == last else pp[:, k + 1]
         starts.append(start)
@@ -321,9 +331,10 @@ def _limb_state(ls: LimbSpec, fr, rows: tuple, q: np.ndarray, p: np.ndarray, R: 
     Rs_rot = Rs if all(a is b for a, b in zip(R_spring, R_spring_rot)) else st(R_spring_rot)
     return BatchLimb(name=ls.name, p_parent=pp, p_child=pc, R_parent=Rp, R_child=Rc,
                      R_mid=Rm, R_spring=Rs, R_spring_rot=Rs_rot, q=q.copy(),
-                     link_start=st(starts) if starts else np.zeros((N, 0, 3)),
-                     link_end=st(ends) if ends else np.zeros((N, 0, 3)),
-                     R_link=st(Rl) if Rl else np.zeros((N, 0, 3, 3)), R_limb=Rc[:, k_l].copy())
+                     link_start=(st(starts) if starts else np.zeros((N, 0, 3))) if links else None,
+                     link_end=(st(ends) if ends else np.zeros((N, 0, 3))) if links else None,
+                     R_link=(st(Rl) if Rl else np.zeros((N, 0, 3, 3))) if links else None,
+                     R_limb=Rc[:, k_l].copy())
 
 
 def pose_from_batch(robot, bp: BatchPoses, i: int):

@@ -435,7 +435,9 @@ def solve_chunk(plan: SweepPlan, ind: np.ndarray) -> dict:
     ``status`` (N,) int8 (index into :data:`STATUS`), ``coords`` (N, 6), ``displacement``
     (N, 6), ``stiffness`` (N, 6, 6), ``reaction_base`` / ``reaction_joint`` (N, n_joints, 6),
     ``frequencies`` (N, n_modes) — those asked for in ``plan.outputs``."""
-    bp = solve_batch(plan.robot, ind)
+    # the links' states only where a limb is rebuilt per pose (the condense-once limbs and the
+    # platform read the joints' frames alone)
+    bp = solve_batch(plan.robot, ind, links=not all(lp.invariant for lp in plan.limbs))
     status = np.where(bp.reached, 0, 1).astype(np.int8)
     status[(status == 0) & ~(bp.rcond >= _tol.singular_rcond)] = 2
     if bp.stroke is not None:
