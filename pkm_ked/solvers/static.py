@@ -7,6 +7,10 @@ joint j (the wrench its parent body exerts on its child at the joint centre) is
 ``-blockdiag(R_s, R_s) (k * delta + lambda)`` with delta the relative displacement in the
 spring frame. Every body's equilibrium (applied loads + reactions of the joints where it is
 the child - those where it is the parent) is checked and reported.
+
+:func:`solve_static` solves a pose by the batched sweep core with a batch of one and recovers
+the whole solution from it (:mod:`pkm_ked.solvers.sweep.recover`); the same results
+(:func:`static_result`) as the whole assembly's (:func:`solve_load`), to round-off.
 """
 
 from __future__ import annotations
@@ -16,12 +20,13 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
 from ..assembly import Assembly, assemble, reduce
-from ..assembly.dofs import move_wrench
+from ..assembly.dofs import move_wrench, rigid_map
+from ..assembly.synthesis import _vector6, check_pose, point3
 from ..errors import SolverError
 from ..tolerances import tolerances as _tol
 from ..results.static import RESIDUAL_LENGTH_M, BodyResidual, LimbNodes, Reaction, StaticResult
 
-__all__ = ["solve_static", "solve_load", "load_vector", "reactions_from", "body_equilibrium"]
+__all__ = ["solve_static", "solve_load", "load_vector", "static_result", "reactions_from", "body_equilibrium"]
 
 
 def load_vector(asm: Assembly, *, gravity=True, wrench=None, point=None) -> np.ndarray:
@@ -30,21 +35,40 @@ def load_vector(asm: Assembly, *, gravity=True, wrench=None, point=None) -> np.n
     [Fx, Fy, Fz, Mx, My, Mz] (N, N*m, base frame) on the platform at ``point`` (base frame,
     default the reference point)."""
     F = np.zeros(asm.n_dofs)
-    if gravity is True:
-        F += asm.gravity_load()
-    elif gravity is not None and gravity is not False:
-        from ..guards import real_vector
-
-        g = real_vector(gravity, 3, "gravity", "True, False or an acceleration vector, m/s^2, base frame")
-        if g.shape != (3,) or not np.all(np.isfinite(g)):
-            raise SolverError(f"gravity must be True, False or 3 finite numbers (m/s^2, base "
-                              f"frame); got {gravity!r}")
+    g = _gravity(asm.robot, gravity)
+    if g is not None:
         F += asm.gravity_load(g)
-    if wrench is not None:
-        F += asm.wrench_load(wrench, point)
-    elif point is not None:
-        raise SolverError("a point was given without a wrench")
+    w = _platform_wrench(asm.p_ref, wrench, point)
+    if w is not None:
+        F[:6] += w
     return F
+
+
+def _gravity(robot, gravity) -> np.ndarray | None:
+    """The acceleration of gravity (3,) (m/s^2, base frame) of ``gravity`` (True: the robot
+    file's; False/None: none, returned as None; else a 3-vector)."""
+    if gravity is True:
+        return np.asarray(robot.gravity, dtype=float)
+    if gravity is None or gravity is False:
+        return None
+    from ..guards import real_vector
+
+    g = real_vector(gravity, 3, "gravity", "True, False or an acceleration vector, m/s^2, base frame")
+    if g.shape != (3,) or not np.all(np.isfinite(g)):
+        raise SolverError(f"gravity must be True, False or 3 finite numbers (m/s^2, base "
+                          f"frame); got {gravity!r}")
+    return g
+
+
+def _platform_wrench(p_ref, wrench, point) -> np.ndarray | None:
+    """The platform's load (6,) about the reference point ``p_ref`` of ``wrench`` at ``point``
+    (see :func:`load_vector`), None without a wrench."""
+    if wrench is None:
+        if point is not None:
+            raise SolverError("a point was given without a wrench")
+        return None
+    w = _vector6(wrench, "wrench")
+    return w if point is None else rigid_map(point3(point), p_ref).T @ w
 
 
 def _multipliers(asm: Assembly, u: np.ndarray, F: np.ndarray) -> np.ndarray:
@@ -82,7 +106,10 @@ def _applied_on(body, F: np.ndarray) -> np.ndarray:
     do no work on rigid motions and are left out)."""
     x = F[body.dofs].reshape(body.n_nodes, body.node_dofs)
     f = x[:, :3].sum(axis=0)
-    m = x[:, 3:6].sum(axis=0) + np.cross(body.nodes - body.origin, x[:, :3]).sum(axis=0)
+    r = body.nodes - body.origin
+    # sum of r x f over the nodes (np.cross's products, without its overhead on small arrays)
+    rxf = r[:, [1, 2, 0]] * x[:, [2, 0, 1]] - r[:, [2, 0, 1]] * x[:, [1, 2, 0]]
+    m = x[:, 3:6].sum(axis=0) + rxf.sum(axis=0)
     return np.concatenate([f, m])
 
 
@@ -131,7 +158,15 @@ def solve_load(asm: Assembly, F, system=None) -> StaticResult:
         raise SolverError(f"the load vector must have {asm.n_dofs} finite entries; got shape {F.shape}")
     system = reduce(asm) if system is None else system
     u = system.solve(F)
-    lam = _multipliers(asm, u, F)
+    return static_result(asm, u, _multipliers(asm, u, F), F)
+
+
+def static_result(asm, u: np.ndarray, lam: np.ndarray, F: np.ndarray) -> StaticResult:
+    """The :class:`StaticResult` of a solution: displacements ``u`` (n,) and multipliers
+    ``lam`` (m,) under loads ``F`` (n,), in the dof and row order of ``asm`` (an
+    :class:`Assembly` or a :class:`pkm_ked.solvers.sweep.recover.PoseStructure`): reactions,
+    every body's equilibrium, nodal displacements. Raises SolverError for a non-finite or
+    unbalanced solution."""
     reactions = reactions_from(asm, u, lam)
     bodies = body_equilibrium(asm, reactions, F)
     plat = bodies["platform"]
@@ -168,10 +203,28 @@ def solve_static(robot, pose, gravity=True, wrench=None, point=None) -> StaticRe
     :class:`pkm_ked.results.static.StaticResult`. A near-singular pose (see
     :func:`pkm_ked.kinematics.jacobian.warn_near_singular`) gets a PkmKedWarning with its
     condition number.
-    """
-    asm = assemble(robot, pose)
-    res = solve_load(asm, load_vector(asm, gravity=gravity, wrench=wrench, point=point))
-    from ..kinematics.jacobian import warn_near_singular
 
+    Solved by the batched core with a batch of one (:mod:`pkm_ked.solvers.sweep.recover`:
+    the limbs condensed in their frames, the platform solved on them, every limb recovered
+    from its interface); where the core refuses (a limb it cannot condense on its own, a
+    stiffness it finds singular, a solution that does not balance), the whole assembly is
+    solved instead, which names the mechanism or the ill-conditioning.
+    """
+    from ..kinematics.jacobian import warn_near_singular
+    from .sweep.recover import static_core
+
+    g = _gravity(robot, gravity)
+    check_pose(robot, pose)
+    load = _platform_wrench(np.asarray(pose.p_base_reference, float), wrench, point)
+    res = None
+    try:
+        got = static_core(robot, pose, np.zeros(3) if g is None else g, load)
+        if got is not None:
+            res = static_result(*got)
+    except SolverError:
+        res = None
+    if res is None:
+        asm = assemble(robot, pose)
+        res = solve_load(asm, load_vector(asm, gravity=gravity, wrench=wrench, point=point))
     warn_near_singular(robot, pose)
     return res

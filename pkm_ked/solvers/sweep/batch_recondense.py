@@ -16,11 +16,10 @@ Here the same data are computed for a chunk of poses at once, on a leading pose 
    element frames, rigid-link mass and weight, the joint couplings G = T_s^T [A_c, -A_p],
    the spring stiffness G^T k G and the constraint rows; all scattered into dense
    (n, N, N) limb matrices (N = 6 + limb dof);
-3. the steps of :func:`.batch_limbs.condense_limb`, batched: the limb-frame transform Q, a
-   complete QR of the constraint's limb-dof part per pose (its null space Z, the
-   minimum-norm particular solution and the Lagrange multipliers), the condensation onto
-   the interface, the reaction maps and the fixed-interface modes (generalized symmetric
-   eigenproblem by Cholesky of the mass).
+3. the condensation itself, :func:`.batch_limbs.condense_batch` (the one every limb
+   condensation goes through): the limb-frame transform Q, a complete QR of the
+   constraint's limb-dof part per pose, the condensation onto the interface, the reaction
+   maps, the fixed-interface modes and, on request, the recovery pieces.
 
 A pose whose structure differs from the reference (a joint side attached to another node, a
 zero-twist row appearing or vanishing, a zero-length or inconsistent element frame), or
@@ -44,10 +43,10 @@ from ...assembly.bodies import ROTARY_INERTIA
 from ...assembly.dofs import NODE_TOL_M, Body
 from ...model.inertia import overlap_inertia
 from ...kinematics.spring_frames import spring_block
+from .batch_limbs import FIELDS, JointMap, condense_batch, local_transforms
 
 __all__ = ["LimbStructure", "limb_structure", "recondense_batch", "FIELDS"]
 
-FIELDS = ("K_w", "f0", "H", "E", "M_bb", "omega2", "M_eb")
 
 
 def _hat(w: np.ndarray) -> np.ndarray:
@@ -65,13 +64,6 @@ def _rigid_map_b(p: np.ndarray, p_n: np.ndarray) -> np.ndarray:
     A[..., np.arange(6), np.arange(6)] = 1.0
     A[..., :3, 3:] = -_hat(d)
     return A
-
-
-def _block_rot(R: np.ndarray) -> np.ndarray:
-    T = np.zeros(R.shape[:-2] + (6, 6))
-    T[..., :3, :3] = R
-    T[..., 3:, 3:] = R
-    return T
 
 
 @dataclass
@@ -337,41 +329,14 @@ def _add_rigid(M, Fg, ix, mass, com, I_c, node):
 
 # ------------------------------------------------------------------------------ condensation
 
-def _local_Q(st, p_ref, R_L, B):
-    n = R_L.shape[0]
-    N = st.n_ext
-    Q = np.zeros((n, N, N))
-    Q[:, :6, :6] = _rigid_map_b(p_ref, B) @ _block_rot(R_L)
-    for k in range(6, N, 3):
-        Q[:, k:k + 3, k:k + 3] = R_L
-    return Q
-
-
-def _chol_ok(A: np.ndarray) -> tuple[np.ndarray | None, np.ndarray]:
-    """Batched Cholesky factors and a mask of the poses where it succeeds."""
-    n = A.shape[0]
-    try:
-        return np.linalg.cholesky(A), np.ones(n, bool)
-    except np.linalg.LinAlgError:
-        pass
-    ok = np.zeros(n, bool)
-    Lf = np.zeros_like(A)
-    for i in range(n):
-        try:
-            Lf[i] = np.linalg.cholesky(A[i])
-            ok[i] = True
-        except np.linalg.LinAlgError:
-            pass
-    return Lf, ok
-
-
 def recondense_batch(robot, limb_index: int, bp, rows: np.ndarray, *, modes: bool,
-                     n_modes: int | None, structure: LimbStructure | None = None):
+                     n_modes: int | None, structure: LimbStructure | None = None,
+                     recovery: bool = False):
     """Condense limb ``limb_index`` at the poses ``rows`` of ``bp`` batched.
 
     Returns ``(data, done, n_internal)``: ``data`` a dict of arrays (len(rows), ...) with the fields of
     :class:`.batch_limbs.LimbCondensed` (``omega2``/``M_eb`` truncated to ``n_modes``; NaN
-    rows where not done) and ``done`` (len(rows),) bool — the poses not done are for the
+    rows where not done; the recovery pieces too with ``recovery``) and ``done`` (len(rows),) bool — the poses not done are for the
     per-pose path (see the module doc); ``n_internal`` the reduced internal dof (all
     fixed-interface modes)."""
     rows = np.asarray(rows, dtype=int)
@@ -387,106 +352,14 @@ def recondense_batch(robot, limb_index: int, bp, rows: np.ndarray, *, modes: boo
     st = structure
     bl = bp.limbs[limb_index]
     K0, M0, Fg0, C0, Gs, good = _assemble_batch(robot, st, bp, rows)
-    p_ref = bp.p_ref[rows]
     R_L = bl.R_limb[rows]
-    B = bl.p_child[rows, -1]
-    Q = _local_Q(st, p_ref, R_L, B)
-    Qt = np.swapaxes(Q, -1, -2)
-    K = Qt @ K0 @ Q
-    M = Qt @ M0 @ Q
-    C = C0 @ Q
-    Fg = Qt @ Fg0 @ R_L
-    K = 0.5 * (K + np.swapaxes(K, -1, -2))
-    M = 0.5 * (M + np.swapaxes(M, -1, -2))
-    i_, s_ = slice(0, 6), slice(6, None)
-    N = st.n_ext
-    n_s = N - 6
-    m = st.m
-    C_i, C_s = C[:, :, i_], C[:, :, s_]
-    if m:
-        Qf, Rf = np.linalg.qr(np.swapaxes(C_s, -1, -2), mode="complete")
-        R1 = Rf[:, :m, :m]
-        d = np.abs(np.einsum("nii->ni", R1))
-        scale = np.maximum(np.max(np.abs(C_s), axis=(1, 2)), 1e-300)
-        good &= np.all(d > 1e-10 * scale[:, None], axis=1)
-        R1 = np.where(good[:, None, None], R1, np.eye(m))
-        Q1, Z = Qf[:, :, :m], Qf[:, :, m:]
-        U_p = -Q1 @ np.linalg.solve(np.swapaxes(R1, -1, -2), C_i)
-    else:
-        Q1 = np.zeros((n, n_s, 0))
-        R1 = np.zeros((n, 0, 0))
-        Z = np.broadcast_to(np.eye(n_s), (n, n_s, n_s))
-        U_p = np.zeros((n, n_s, 6))
-    Zt = np.swapaxes(Z, -1, -2)
-    K_ss, K_si, K_ii, K_is = K[:, s_, s_], K[:, s_, i_], K[:, i_, i_], K[:, i_, s_]
-    F_s, F_i = Fg[:, s_], Fg[:, i_]
-    Kzz = Zt @ K_ss @ Z
-    Kzz = 0.5 * (Kzz + np.swapaxes(Kzz, -1, -2))
-    eye_z = np.eye(Kzz.shape[-1])
-    Kzz = np.where(good[:, None, None], Kzz, eye_z)
-    _, ok_k = _chol_ok(Kzz)
-    good &= ok_k
-    Kzz = np.where(good[:, None, None], Kzz, eye_z)
-    Y_w = -np.linalg.solve(Kzz, Zt @ (K_ss @ U_p + K_si))
-    Y_g = np.linalg.solve(Kzz, Zt @ F_s)
-    X_w = Z @ Y_w + U_p
-    X_g = Z @ Y_g
-
-    def lam(r):
-        if not m:
-            return np.zeros((n, 0, r.shape[-1]))
-        return np.linalg.solve(R1, np.swapaxes(Q1, -1, -2) @ r)
-
-    L_w = lam(-(K_ss @ X_w + K_si))
-    L_g = lam(F_s - K_ss @ X_g)
-    C_it = np.swapaxes(C_i, -1, -2)
-    K_w = K_ii + K_is @ X_w + C_it @ L_w
-    K_w = 0.5 * (K_w + np.swapaxes(K_w, -1, -2))
-    f0 = K_is @ X_g + C_it @ L_g - F_i
-    U_w = np.concatenate([np.broadcast_to(np.eye(6), (n, 6, 6)), X_w], axis=1)
-    U_g = np.concatenate([np.zeros((n, 6, 3)), X_g], axis=1)
-    T6t = np.swapaxes(_block_rot(R_L), -1, -2)
+    Q = local_transforms(st.n_ext, bp.p_ref[rows], R_L, bl.p_child[rows, -1])
     R_s, R_s_rot = bl.R_spring[rows], bl.R_spring_rot[rows]
-    H, E = [], []
-    for j, js in enumerate(st.joints):
-        Gq = Gs[j] @ Q[:, js.cols, :]
-        sw = js.k[None, :, None] * (Gq @ U_w)
-        sg = js.k[None, :, None] * (Gq @ U_g)
-        if js.rigid.size:
-            sw[:, js.rigid] += L_w[:, js.rows[js.rigid]]
-            sg[:, js.rigid] += L_g[:, js.rows[js.rigid]]
-        A = T6t @ spring_block(R_s[:, j], R_s_rot[:, j])
-        H.append(-A @ sw)
-        E.append(-A @ sg)
-    H = np.stack(H, axis=1)
-    E = np.stack(E, axis=1)
-    nz = Kzz.shape[-1]
-    if modes and nz:
-        M_ss, M_si, M_ii, M_is = M[:, s_, s_], M[:, s_, i_], M[:, i_, i_], M[:, i_, s_]
-        Mzz = Zt @ M_ss @ Z
-        Mzz = 0.5 * (Mzz + np.swapaxes(Mzz, -1, -2))
-        Mzz = np.where(good[:, None, None], Mzz, eye_z)
-        Lm, ok_m = _chol_ok(Mzz)
-        good &= ok_m
-        Lm = np.where(good[:, None, None], Lm, eye_z)
-        # Lm^-1 Kzz Lm^-T
-        Li = np.linalg.solve(Lm, np.broadcast_to(eye_z, Lm.shape))
-        Asym = Li @ Kzz @ np.swapaxes(Li, -1, -2)
-        Asym = 0.5 * (Asym + np.swapaxes(Asym, -1, -2))
-        w2, V = np.linalg.eigh(Asym)
-        Phi = np.swapaxes(Li, -1, -2) @ V
-        Psi = Z @ Phi
-        M_bb = M_ii + M_is @ X_w + np.swapaxes(X_w, -1, -2) @ M_si + np.swapaxes(X_w, -1, -2) @ M_ss @ X_w
-        M_bb = 0.5 * (M_bb + np.swapaxes(M_bb, -1, -2))
-        M_eb = np.swapaxes(Psi, -1, -2) @ (M_ss @ X_w + M_si)
-        if n_modes is not None and n_modes < nz:
-            w2 = w2[:, :n_modes]
-            M_eb = M_eb[:, :n_modes]
-    else:
-        w2 = np.zeros((n, 0))
-        M_bb = np.zeros((n, 6, 6))
-        M_eb = np.zeros((n, 0, 6))
-    data = {"K_w": K_w, "f0": f0, "H": H, "E": E, "M_bb": M_bb, "omega2": w2, "M_eb": M_eb}
+    joints = [JointMap(cols=js.cols, G=Gs[j], k=js.k, rigid=js.rigid, rows=js.rows,
+                       T=spring_block(R_s[:, j], R_s_rot[:, j])) for j, js in enumerate(st.joints)]
+    data, status = condense_batch(K0, M0, C0, Fg0, Q, R_L, joints, modes=modes, n_modes=n_modes,
+                                  recovery=recovery)
+    good &= status == 0
     for v in data.values():
         v[~good] = np.nan
-    return data, good, nz
+    return data, good, st.n_ext - 6 - st.m

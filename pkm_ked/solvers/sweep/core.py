@@ -20,6 +20,11 @@ Per chunk of N poses (a leading batch axis everywhere):
    fixed-interface modes: the exact full model; fewer: the reduced model), from the
    reciprocal eigenproblem so that the low frequencies keep full relative accuracy.
 
+For a single pose (:func:`solve_poses`, a batch of one, and :mod:`.recover`, which also
+recovers every limb's dof and multipliers from its interface), a pose-invariant limb's
+condensation is used only where the limb's geometry in its frame (:func:`limb_signature`) is
+the reference's; a given pose on another assembly branch has its limb condensed at that pose.
+
 Status per pose: 0 ``ok``, 1 ``unreachable`` (the loops do not close), 2 ``singular`` (the
 closure Jacobian's sigma_min/sigma_max below ``tolerances.singular_rcond``, or the Cartesian
 stiffness not positive definite), 3 ``stroke`` (a telescopic joint outside its stroke: a
@@ -31,7 +36,7 @@ outputs of non-ok poses are NaN.
 from __future__ import annotations
 
 import weakref
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -39,14 +44,15 @@ from ...assembly import assemble, assemble_limb
 from ...assembly.dofs import Body
 from ...errors import KinematicsError, SolverError
 from ...kinematics.telescopic import telescopic_joints
-from ...model.robot import DIRECTIONS
+from ...model.robot import DIRECTIONS, RigidLink
 from ...model.pose import JointState, LimbState, LinkState
 from ...tolerances import tolerances as _tol
 from .batch_kinematics import BatchLimb, BatchPoses, hat_b, solve_batch
-from .batch_limbs import LimbCondensed, condense_limb, same_condensed
+from .batch_limbs import FIELDS, LimbCondensed, condense_limb, same_condensed
 from .limits import mark_joint_limits
 
 __all__ = ["SweepPlan", "LimbPlan", "make_plan", "solve_chunk", "solve_poses", "solve_posed", "poses_batch",
+           "check_invariance", "limb_signature",
            "STATUS", "OUTPUTS", "reference_poses"]
 
 STATUS = ("ok", "unreachable", "singular", "stroke", "joint_limit")
@@ -57,7 +63,9 @@ OUTPUTS = ("displacement", "reactions", "stiffness", "frequencies")
 class LimbPlan:
     """How a limb is treated: ``invariant`` (condensed once, ``condensed`` at home) or
     ``per_pose`` (rebuilt and condensed at every pose); ``n_modes``: fixed-interface modes
-    kept (None: all); ``reason``: why per-pose."""
+    kept (None: all); ``reason``: why per-pose; ``signature``: the invariant limb's
+    :func:`limb_signature` at the pose it was condensed at (a pose with another signature,
+    e.g. a hand-made pose on another assembly branch, is condensed at that pose)."""
 
     name: str
     index: int
@@ -65,6 +73,7 @@ class LimbPlan:
     condensed: LimbCondensed | None
     n_modes: int | None
     reason: str = ""
+    signature: np.ndarray | None = None
 
 
 @dataclass
@@ -110,12 +119,14 @@ def reference_poses(robot, n: int = 3):
 
 
 def make_plan(robot, outputs=OUTPUTS, n_modes: int = 6, *, modal: str = "full",
-              cb_modes: int | None = None, invariance: str = "auto") -> SweepPlan:
+              cb_modes: int | None = None, invariance: str = "auto", recovery: bool = False) -> SweepPlan:
     """Decide per limb between the condense-once and the per-pose path (see the module doc).
 
     ``modal``: ``"full"`` (every fixed-interface mode: exact) or ``"reduced"`` (Craig-Bampton
     with ``cb_modes`` fixed-interface modes per limb). ``invariance``: ``"auto"`` (compare the
-    condensations at three reference poses), ``"never"`` (always per pose)."""
+    condensations at three reference poses), ``"never"`` (always per pose). ``recovery``: the
+    pose-invariant limbs' condensations keep their recovery pieces (a single pose's
+    nodal solution, :mod:`.recover`; a sweep leaves them out)."""
     outputs = tuple(outputs)
     bad = [o for o in outputs if o not in OUTPUTS]
     if bad:
@@ -132,6 +143,9 @@ def make_plan(robot, outputs=OUTPUTS, n_modes: int = 6, *, modal: str = "full",
         limbs, notes = _plan_limbs(robot, modal, cb_modes, invariance)
         tables = _tables(limbs, [None] * len(limbs)) if all(lp.invariant for lp in limbs) else None
         _PLAN_CACHE[key] = (weakref.ref(robot), (limbs, notes, tables))
+    if not recovery:
+        limbs = [lp if lp.condensed is None else replace(lp, condensed=lp.condensed.without_recovery())
+                 for lp in limbs]
     keys = tuple(j.key for limb in robot.limbs for j in limb.joints)
     return SweepPlan(robot=robot, limbs=list(limbs), outputs=outputs, n_modes=int(n_modes), joint_keys=keys,
                      gravity=np.asarray(robot.gravity, float), modal=modal, cb_modes=cb_modes,
@@ -144,8 +158,84 @@ def make_plan(robot, outputs=OUTPUTS, n_modes: int = 6, *, modal: str = "full",
 _PLAN_CACHE: dict = {}
 
 
+def limb_signature(limb, bl: BatchLimb, i: int) -> np.ndarray:
+    """What limb ``limb``'s condensation depends on, in its frame at pose ``i`` of ``bl``, as
+    one vector of dimensionless numbers (equal at two poses: the same condensed data): joint
+    centres and link ends about the closing joint centre B (over the limb's length), every
+    joint's spring, rigid and free subspaces (spring stiffness over the joint's largest,
+    which a frame turning within equal directions leaves alone), the elastic links' frames
+    (their sections), the rigid links' centre of mass and inertia."""
+    R_L = bl.R_limb[i]
+    B = bl.p_child[i, -1]
+    pts = np.concatenate([bl.p_child[i], bl.link_start[i], bl.link_end[i]]) - B
+    pts = pts @ R_L
+    L = max(float(np.max(np.abs(pts), initial=0.0)), 1e-300)
+    st = np.array([j.springs.status for j in limb.joints])                      # (nj, 6)
+    k = np.where(st == "spring", np.array([j.springs.stiffness for j in limb.joints], float), 0.0)
+    ks = np.maximum(np.max(k, axis=1, keepdims=True), 1e-300)
+    V = np.stack([k / ks, st == "rigid", st == "free"], axis=1).astype(float)   # (nj, 3, 6)
+    parts = [pts.ravel() / L]
+    for R, sl in ((bl.R_spring[i], slice(0, 3)), (bl.R_spring_rot[i], slice(3, 6))):
+        R = np.einsum("ji,njk->nik", R_L, R)
+        parts.append(np.einsum("nab,ntb,ncb->ntac", R, V[:, :, sl], R).ravel())
+    for n, link in enumerate(limb.links):
+        R = R_L.T @ bl.R_link[i, n]
+        if not isinstance(link, RigidLink):  # elastic: the section's frame
+            parts.append(R.ravel())
+            continue
+        if link.mass:
+            parts.append(R @ np.asarray(link.center_of_mass, float) / L)
+        I = np.asarray(link.inertia, float)
+        if np.any(I):
+            parts.append((R @ I @ R.T).ravel() / float(np.max(np.abs(I))))
+    return np.concatenate(parts)
+
+
+#: a pose-invariant limb's condensation is used at a pose whose :func:`limb_signature`
+#: (dimensionless) is within this of the plan's: round-off of the pose's frames is ~1e-15,
+#: another geometry (another assembly branch of a hand-made pose) differs by O(0.01)
+SIGNATURE_TOL = 1e-9
+
+
+def check_invariance(plan: SweepPlan, bp: BatchPoses) -> None:
+    """Make the plan's pose-invariant limbs per-pose (in place) where their
+    :func:`limb_signature` at some pose of ``bp`` is not the plan's: given poses (not solved
+    by the sweep's kinematics) may lie on another assembly branch than the reference poses."""
+    for j, lp in enumerate(plan.limbs):
+        if not lp.invariant:
+            continue
+        limb = plan.robot.limbs[lp.index]
+        if not all(np.allclose(limb_signature(limb, bp.limbs[lp.index], i), lp.signature, rtol=0.0,
+                               atol=SIGNATURE_TOL) for i in range(bp.n)):
+            plan.limbs[j] = replace(lp, invariant=False, condensed=None,
+                                    reason="a given pose has another geometry in the limb's frame")
+            plan.tables = None  # the kernel's tables of the plan's limbs: rebuilt per chunk
+
+
+def _skewed_poses(robot, n: int = 1):
+    """Up to ``n`` deterministic reachable poses with every independent coordinate at another
+    fraction of its range (golden-ratio steps): reference poses that move all coordinates by
+    the same fraction can leave a limb's geometry in its frame unchanged by symmetry (a 3-PRS
+    limb whose rod keeps its angle to the rail) while other poses change it."""
+    from ...kinematics import solve_pose
+
+    ps = robot.pose_spec.independent
+    out = []
+    for start in (0.21, 0.43, 0.77):
+        if len(out) >= n:
+            break
+        coords = {c.name: c.lower + ((start + 0.618034 * i) % 1.0) * (c.upper - c.lower) for i, c in enumerate(ps)}
+        try:
+            out.append(solve_pose(robot, coords))
+        except KinematicsError:
+            continue
+    return out
+
+
 def _plan_limbs(robot, modal, cb_modes, invariance):
     refs = reference_poses(robot, 3)
+    if len(refs) >= 3:
+        refs += _skewed_poses(robot)
     limbs = []
     notes = []
     asms = []  # one assembly per reference pose, shared by the limbs
@@ -159,7 +249,8 @@ def _plan_limbs(robot, modal, cb_modes, invariance):
         if isinstance(asm, SolverError):
             raise asm
         sub = asm.limbs[k]
-        return condense_limb(sub, asm.p_ref, pose.limb(sub.name).R_base_limb, sub.joints[-1].p, modes=True)
+        return condense_limb(sub, asm.p_ref, pose.limb(sub.name).R_base_limb, sub.joints[-1].p, modes=True,
+                             recovery=True)
 
     for k, limb in enumerate(robot.limbs):
         kept = cb_modes if modal == "reduced" else None
@@ -177,7 +268,8 @@ def _plan_limbs(robot, modal, cb_modes, invariance):
         inv = invariance == "auto" and len(refs) >= 3 and all(same_condensed(cond[0], c) for c in cond[1:])
         reason = "" if inv else ("its geometry in its frame changes with the pose" if invariance == "auto"
                                  else "invariance detection off")
-        limbs.append(LimbPlan(limb.name, k, inv, cond[0].truncated(kept) if inv else None, kept, reason))
+        sig = limb_signature(limb, poses_batch(robot, refs[:1]).limbs[k], 0) if inv else None
+        limbs.append(LimbPlan(limb.name, k, inv, cond[0].truncated(kept) if inv else None, kept, reason, sig))
         notes.append(f"limb {limb.name}: " + ("condensed once in its frame (pose-invariant)" if inv
                                               else f"condensed per pose ({reason})"))
     return limbs, notes
@@ -205,7 +297,7 @@ def _stack(items: list[LimbCondensed], N: int, idx: np.ndarray, template: LimbCo
             out[i] = getattr(c, name)
         return out
 
-    return {n: arr(n) for n in ("K_w", "f0", "H", "E", "M_bb", "omega2", "M_eb")}
+    return {n: arr(n) for n in FIELDS}
 
 
 #: re-condense the limbs that are not pose-invariant batched (False: the per-pose loop)
@@ -217,7 +309,7 @@ def _recondensed(plan: SweepPlan, lp: LimbPlan, bp: BatchPoses, ok: np.ndarray):
     (:func:`.batch_recondense.recondense_batch`); the poses it leaves (another structure than
     the reference, a factorization it cannot do batched) go through :func:`_per_pose_condensed`.
     Same return values as that."""
-    from .batch_recondense import FIELDS, recondense_batch
+    from .batch_recondense import recondense_batch
 
     rows = np.flatnonzero(ok)
     if rows.size == 0 or not BATCHED_RECONDENSE:
@@ -250,20 +342,27 @@ def _recondensed(plan: SweepPlan, lp: LimbPlan, bp: BatchPoses, ok: np.ndarray):
     return out, failed
 
 
-def _per_pose_condensed(plan: SweepPlan, lp: LimbPlan, bp: BatchPoses, ok: np.ndarray):
+def limb_condensed_at(plan: SweepPlan, lp: LimbPlan, bp: BatchPoses, i: int, *, modes: bool,
+                      recovery: bool = False) -> LimbCondensed:
+    """Limb ``lp`` condensed at pose ``i`` of ``bp`` by its own assembly
+    (:func:`pkm_ked.assembly.assemble_limb`), truncated to the plan's modes; SolverError
+    where it cannot be condensed."""
     robot = plan.robot
-    limb = robot.limbs[lp.index]
+    platform = Body(key="platform", kind="platform", first_dof=0, nodes=bp.p_ref[i][None, :])
+    sub = assemble_limb(robot, robot.limbs[lp.index], _limb_state(robot, bp, lp.index, i), platform, 6)
+    c = condense_limb(sub, bp.p_ref[i], bp.limbs[lp.index].R_limb[i], sub.joints[-1].p, modes=modes,
+                      recovery=recovery)
+    return c.truncated(lp.n_modes)
+
+
+def _per_pose_condensed(plan: SweepPlan, lp: LimbPlan, bp: BatchPoses, ok: np.ndarray):
     items, idx, failed = [], [], []
     for i in np.flatnonzero(ok):
-        platform = Body(key="platform", kind="platform", first_dof=0, nodes=bp.p_ref[i][None, :])
         try:
-            sub = assemble_limb(robot, limb, _limb_state(robot, bp, lp.index, i), platform, 6)
-            c = condense_limb(sub, bp.p_ref[i], bp.limbs[lp.index].R_limb[i], sub.joints[-1].p,
-                              modes="frequencies" in plan.outputs)
+            items.append(limb_condensed_at(plan, lp, bp, i, modes="frequencies" in plan.outputs))
         except SolverError:
             failed.append(i)
             continue
-        items.append(c.truncated(lp.n_modes))
         idx.append(i)
     if not items:
         return None, np.array(failed, dtype=int)
@@ -490,6 +589,7 @@ def solve_poses(robot, poses, outputs=OUTPUTS, n_modes: int = 6) -> dict:
     plan = make_plan(robot, outputs, n_modes)
     plan.check_limits = False
     bp = poses_batch(robot, poses)
+    check_invariance(plan, bp)
     return solve_posed(plan, bp, np.zeros(bp.n, np.int8), np.full(bp.n, -1, np.int16))
 
 
