@@ -158,6 +158,33 @@ def make_plan(robot, outputs=OUTPUTS, n_modes: int = 6, *, modal: str = "full",
 _PLAN_CACHE: dict = {}
 
 
+def _signature_constants(limb):
+    """The pose-independent parts of :func:`limb_signature` for ``limb`` (cached per limb
+    object: limbs are immutable): per joint its spring stiffness over its largest and its
+    rigid and free directions (nj, 3, 6); per rigid link its centre of mass (None if
+    massless) and its inertia over its largest (None if zero)."""
+    hit = _SIG_CACHE.get(id(limb))
+    if hit is not None and hit[0]() is limb:
+        return hit[1]
+    st = np.array([j.springs.status for j in limb.joints])                      # (nj, 6)
+    k = np.where(st == "spring", np.array([j.springs.stiffness for j in limb.joints], float), 0.0)
+    ks = np.maximum(np.max(k, axis=1, keepdims=True), 1e-300)
+    V = np.stack([k / ks, st == "rigid", st == "free"], axis=1).astype(float)
+    rigid = []
+    for n, link in enumerate(limb.links):
+        if isinstance(link, RigidLink):
+            I = np.asarray(link.inertia, float)
+            rigid.append((n, np.asarray(link.center_of_mass, float) if link.mass else None,
+                          I / float(np.max(np.abs(I))) if np.any(I) else None))
+    elastic = np.array([n for n, link in enumerate(limb.links) if not isinstance(link, RigidLink)], int)
+    const = (V, rigid, elastic)
+    _SIG_CACHE[id(limb)] = (weakref.ref(limb), const)
+    return const
+
+
+_SIG_CACHE: dict = {}
+
+
 def limb_signature(limb, bl: BatchLimb, i: int) -> np.ndarray:
     """What limb ``limb``'s condensation depends on, in its frame at pose ``i`` of ``bl``, as
     one vector of dimensionless numbers (equal at two poses: the same condensed data): joint
@@ -165,29 +192,22 @@ def limb_signature(limb, bl: BatchLimb, i: int) -> np.ndarray:
     joint's spring, rigid and free subspaces (spring stiffness over the joint's largest,
     which a frame turning within equal directions leaves alone), the elastic links' frames
     (their sections), the rigid links' centre of mass and inertia."""
+    V, rigid, elastic = _signature_constants(limb)
     R_L = bl.R_limb[i]
-    B = bl.p_child[i, -1]
-    pts = np.concatenate([bl.p_child[i], bl.link_start[i], bl.link_end[i]]) - B
-    pts = pts @ R_L
+    Rt = R_L.T
+    pts = (np.concatenate([bl.p_child[i], bl.link_start[i], bl.link_end[i]]) - bl.p_child[i, -1]) @ R_L
     L = max(float(np.max(np.abs(pts), initial=0.0)), 1e-300)
-    st = np.array([j.springs.status for j in limb.joints])                      # (nj, 6)
-    k = np.where(st == "spring", np.array([j.springs.stiffness for j in limb.joints], float), 0.0)
-    ks = np.maximum(np.max(k, axis=1, keepdims=True), 1e-300)
-    V = np.stack([k / ks, st == "rigid", st == "free"], axis=1).astype(float)   # (nj, 3, 6)
     parts = [pts.ravel() / L]
     for R, sl in ((bl.R_spring[i], slice(0, 3)), (bl.R_spring_rot[i], slice(3, 6))):
-        R = np.einsum("ji,njk->nik", R_L, R)
-        parts.append(np.einsum("nab,ntb,ncb->ntac", R, V[:, :, sl], R).ravel())
-    for n, link in enumerate(limb.links):
-        R = R_L.T @ bl.R_link[i, n]
-        if not isinstance(link, RigidLink):  # elastic: the section's frame
-            parts.append(R.ravel())
-            continue
-        if link.mass:
-            parts.append(R @ np.asarray(link.center_of_mass, float) / L)
-        I = np.asarray(link.inertia, float)
-        if np.any(I):
-            parts.append((R @ I @ R.T).ravel() / float(np.max(np.abs(I))))
+        R = (Rt @ R)[:, None]                                                     # (nj, 1, 3, 3)
+        parts.append(((R * V[:, :, None, sl]) @ np.swapaxes(R, -1, -2)).ravel())  # R diag(v) R^T
+    R_link = Rt @ bl.R_link[i]                                                    # (nl, 3, 3)
+    parts.append(R_link[elastic].ravel())  # elastic links: their sections' frames
+    for n, com, I in rigid:
+        if com is not None:
+            parts.append(R_link[n] @ com / L)
+        if I is not None:
+            parts.append((R_link[n] @ I @ R_link[n].T).ravel())
     return np.concatenate(parts)
 
 
@@ -205,8 +225,8 @@ def check_invariance(plan: SweepPlan, bp: BatchPoses) -> None:
         if not lp.invariant:
             continue
         limb = plan.robot.limbs[lp.index]
-        if not all(np.allclose(limb_signature(limb, bp.limbs[lp.index], i), lp.signature, rtol=0.0,
-                               atol=SIGNATURE_TOL) for i in range(bp.n)):
+        if not all(np.max(np.abs(limb_signature(limb, bp.limbs[lp.index], i) - lp.signature)) <= SIGNATURE_TOL
+                   for i in range(bp.n)):
             plan.limbs[j] = replace(lp, invariant=False, condensed=None,
                                     reason="a given pose has another geometry in the limb's frame")
             plan.tables = None  # the kernel's tables of the plan's limbs: rebuilt per chunk
