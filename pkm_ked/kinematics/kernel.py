@@ -247,6 +247,36 @@ def _euler_cs(conv, c0, s0, c1, s1, c2, s2, S, r, e):
         S[e, 2, 0], S[e, 2, 1], S[e, 2, 2] = -s1, 0.0, 1.0
 
 
+@_jit
+def _copy2(A, O):
+    """O[:, :] = A, element by element (a slice assignment costs a view and a generic loop)."""
+    for i in range(A.shape[0]):
+        for k in range(A.shape[1]):
+            O[i, k] = A[i, k]
+
+
+@_jit
+def _copy1(a, o):
+    """o[:] = a, element by element."""
+    for i in range(a.shape[0]):
+        o[i] = a[i]
+
+
+@_jit
+def _fill1(o, v):
+    """o[:] = v, element by element."""
+    for i in range(o.shape[0]):
+        o[i] = v
+
+
+@_jit
+def _fill2(O, v):
+    """O[:, :] = v, element by element."""
+    for i in range(O.shape[0]):
+        for k in range(O.shape[1]):
+            O[i, k] = v
+
+
 # ------------------------------------------------------------------------ one evaluation
 
 #: scratch slots: vectors V (5, 3) and matrices S (6, 3, 3)
@@ -267,7 +297,7 @@ def _eval(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, p_po, E_perp
         c6[dep_index[k]] = x[k]
     _euler(dims[0], c6[3], c6[4], c6[5], S, 4, 5)
     if jac:
-        J[:, :] = 0.0
+        _fill2(J, 0.0)
     for li in range(lint.shape[0]):
         j0, j1, xo, r0, n_cl = lint[li, 0], lint[li, 1], lint[li, 2], lint[li, 3], lint[li, 5]
         for j in range(j0, j1):
@@ -448,19 +478,54 @@ def _lu_solve(A, piv, b):
 
 
 @_jit
+def _lu_inv_sq(A, piv, B):
+    """Sum of squares of the entries of A^-1 with the factors of :func:`_lu`: the columns of
+    the identity solved together in B (n, n) (the same operations per column as
+    :func:`_lu_solve`, so the same bits; independent columns in the inner loop), summed
+    column by column."""
+    n = A.shape[0]
+    for i in range(n):
+        for c in range(n):
+            B[i, c] = 1.0 if i == c else 0.0
+    for k in range(n):
+        m = piv[k]
+        if m != k:
+            for c in range(n):
+                B[k, c], B[m, c] = B[m, c], B[k, c]
+    for i in range(n):
+        for k in range(i):
+            a = A[i, k]
+            for c in range(n):
+                B[i, c] -= a * B[k, c]
+    for i in range(n - 1, -1, -1):
+        for k in range(i + 1, n):
+            a = A[i, k]
+            for c in range(n):
+                B[i, c] -= a * B[k, c]
+        d = A[i, i]
+        for c in range(n):
+            B[i, c] = B[i, c] / d
+    ni = 0.0
+    for c in range(n):
+        for i in range(n):
+            ni += B[i, c] * B[i, c]
+    return ni
+
+
+@_jit
 def _step(J, F, A, piv, dx):
     """dx with J dx = F (least squares if J is singular or not square)."""
     n_res, n_x = J.shape
     if n_res == n_x:
-        A[:, :] = J
+        _copy2(J, A)
         if _lu(A, piv):
-            dx[:] = F
+            _copy1(F, dx)
             _lu_solve(A, piv, dx)
             return
     for i in range(n_res):
         for k in range(n_x):
             if not math.isfinite(J[i, k]):
-                dx[:] = np.nan
+                _fill1(dx, np.nan)
                 return
     dx[:] = np.linalg.lstsq(J, F)[0]
 
@@ -493,7 +558,7 @@ def _residuals_kernel(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, 
 
 
 @_jit
-def _emit(n, F, J, pp, pc, Rp, Rc, Rm, c6, S, A, piv, b, PP, PC, RP, RC, RM, C6, RPL, FF, RCOND):
+def _emit(n, F, J, pp, pc, Rp, Rc, Rm, c6, S, A, piv, B, PP, PC, RP, RC, RM, C6, RPL, FF, RCOND):
     """Pose n's outputs from one evaluation: frames, coordinates, platform rotation,
     residuals and rcond = 1 / (|J|_F |J^-1|_F) (0 where J is singular, not square or not
     finite). Evaluated into scratch arrays and copied out: views into the outputs would
@@ -517,20 +582,14 @@ def _emit(n, F, J, pp, pc, Rp, Rc, Rm, c6, S, A, piv, b, PP, PC, RP, RC, RM, C6,
     RCOND[n] = 0.0
     if n_res != n_x:
         return
-    A[:, :] = J
+    _copy2(J, A)
     if not _lu(A, piv):
         return
     nj = 0.0
     for i in range(n_res):
         for c in range(n_x):
             nj += J[i, c] * J[i, c]
-    ni = 0.0
-    for c in range(n_x):
-        b[:] = 0.0
-        b[c] = 1.0
-        _lu_solve(A, piv, b)
-        for i in range(n_x):
-            ni += b[i] * b[i]
+    ni = _lu_inv_sq(A, piv, B)
     r = 1.0 / (math.sqrt(nj) * math.sqrt(ni))
     RCOND[n] = r if math.isfinite(r) else 0.0
 
@@ -550,7 +609,8 @@ def _newton_kernel(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, p_p
     J, Jt = np.empty((n_res, n_x)), np.empty((n_res, n_x))
     A = np.empty((n_x, n_x))
     piv = np.empty(n_x, np.int64)
-    dx, xt, b = np.empty(n_x), np.empty(n_x), np.empty(n_x)
+    dx, xt = np.empty(n_x), np.empty(n_x)
+    B = np.empty((n_x, n_x))
     for n in range(IND.shape[0]):
         ind, x = IND[n], X[n]
         _eval(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, p_po, E_perp, jint, R_or,
@@ -571,7 +631,7 @@ def _newton_kernel(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, p_p
                       R_or, p_or, ax1, ax2, ind, xt, True, Ft, Jt, pp, pc, Rp, Rc, Rm, c6, V, S)
                 ft = _fmax(Ft)
                 if math.isfinite(ft) and ft < f:
-                    x[:] = xt
+                    _copy1(xt, x)
                     F, Ft = Ft, F
                     J, Jt = Jt, J
                     f = ft
@@ -586,7 +646,7 @@ def _newton_kernel(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, p_p
             if not fresh:
                 _eval(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, p_po, E_perp, jint,
                       R_or, p_or, ax1, ax2, ind, x, True, F, J, pp, pc, Rp, Rc, Rm, c6, V, S)
-            _emit(n, F, J, pp, pc, Rp, Rc, Rm, c6, S, A, piv, b, PP, PC, RP, RC, RM, C6, RPL, FF, RCOND)
+            _emit(n, F, J, pp, pc, Rp, Rc, Rm, c6, S, A, piv, B, PP, PC, RP, RC, RM, C6, RPL, FF, RCOND)
 
 
 @_jit
@@ -600,11 +660,11 @@ def _frames_kernel(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, p_p
     F, J = np.empty(n_res), np.empty((n_res, n_x))
     A = np.empty((n_x, n_x))
     piv = np.empty(n_x, np.int64)
-    b = np.empty(n_x)
+    B = np.empty((n_x, n_x))
     for n in range(IND.shape[0]):
         _eval(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, p_po, E_perp, jint, R_or,
               p_or, ax1, ax2, IND[n], X[n], True, F, J, pp, pc, Rp, Rc, Rm, c6, V, S)
-        _emit(n, F, J, pp, pc, Rp, Rc, Rm, c6, S, A, piv, b, PP, PC, RP, RC, RM, C6, RPL, FF, RCOND)
+        _emit(n, F, J, pp, pc, Rp, Rc, Rm, c6, S, A, piv, B, PP, PC, RP, RC, RM, C6, RPL, FF, RCOND)
 
 
 @_jit
