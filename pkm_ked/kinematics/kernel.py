@@ -36,6 +36,9 @@ TYPE_CODE = {"P": 0, "R": 1, "U": 2, "S": 3, "fixed": 4}
 _CONV = {"ZXZ": 0, "XYZ": 1}
 
 _jit = functools.partial(numba.njit, cache=True, error_model="numpy")
+#: the evaluation is inlined into its callers at the Numba IR level (each kernel calls it from
+#: one place): a call passing its ~26 arrays costs ~0.3 us of the ~1 us evaluation
+_jit_inline = functools.partial(numba.njit, cache=True, error_model="numpy", inline="always")
 
 
 @dataclass(frozen=True)
@@ -284,7 +287,7 @@ _V_T, _V_U, _V_W, _V_ARM = 0, 1, 2, 3
 _S_M, _S_RA, _S_C, _S_W, _S_R, _S_E = 0, 1, 2, 3, 4, 5
 
 
-@_jit
+@_jit_inline
 def _eval(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, p_po, E_perp,
           jint, R_or, p_or, ax1, ax2, ind, x, jac, F, J, pp, pc, Rp, Rc, Rm, c6, V, S):
     """Residuals F (n_res,) and, if ``jac``, J (n_res, n_x) at one pose (ind, x); the frames
@@ -613,39 +616,57 @@ def _newton_kernel(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, p_p
     B = np.empty((n_x, n_x))
     for n in range(IND.shape[0]):
         ind, x = IND[n], X[n]
-        _eval(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, p_po, E_perp, jint, R_or,
-              p_or, ax1, ax2, ind, x, True, F, J, pp, pc, Rp, Rc, Rm, c6, V, S)
-        f = _fmax(F)
+        # one evaluation call site (at xt) for the three evaluations: phase 0 the start x,
+        # phase 1 a trial step, phase 2 x again after a stall (for the outputs)
+        _copy1(x, xt)
+        phase, k, h = 0, 0, 0
+        f, step = 0.0, 1.0
         fresh = True  # the scratch frames are those of x
-        active = math.isfinite(f) and f > tol
-        k = 0
-        while active and k < iters:
-            k += 1
-            _step(J, F, A, piv, dx)
-            step = 1.0
-            moved = False
-            for _h in range(7):
-                for i in range(n_x):
-                    xt[i] = x[i] - step * dx[i]
-                _eval(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, p_po, E_perp, jint,
-                      R_or, p_or, ax1, ax2, ind, xt, True, Ft, Jt, pp, pc, Rp, Rc, Rm, c6, V, S)
+        while True:
+            _eval(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, p_po, E_perp, jint,
+                  R_or, p_or, ax1, ax2, ind, xt, True, Ft, Jt, pp, pc, Rp, Rc, Rm, c6, V, S)
+            if phase == 1:
                 ft = _fmax(Ft)
                 if math.isfinite(ft) and ft < f:
                     _copy1(xt, x)
                     F, Ft = Ft, F
                     J, Jt = Jt, J
                     f = ft
-                    moved = True
+                    fresh = True
+                    go = f > tol
+                else:
+                    step *= 0.5
+                    h += 1
+                    if h < 7:
+                        for i in range(n_x):
+                            xt[i] = x[i] - step * dx[i]
+                        continue
+                    fresh = False
+                    go = False  # no step reduced the residual: stalled
+            else:
+                F, Ft = Ft, F
+                J, Jt = Jt, J
+                if phase == 2:
+                    fresh = True
                     break
-                step *= 0.5
-            fresh = moved
-            active = moved and f > tol  # no step reduced the residual: stalled
+                f = _fmax(F)
+                go = math.isfinite(f) and f > tol
+            if go and k < iters:
+                k += 1
+                _step(J, F, A, piv, dx)
+                step, h = 1.0, 0
+                for i in range(n_x):
+                    xt[i] = x[i] - step * dx[i]
+                phase = 1
+                continue
+            if emit and not fresh:
+                _copy1(x, xt)
+                phase = 2
+                continue
+            break
         f_out[n] = f
         n_out[n] = k
         if emit:
-            if not fresh:
-                _eval(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, p_po, E_perp, jint,
-                      R_or, p_or, ax1, ax2, ind, x, True, F, J, pp, pc, Rp, Rc, Rm, c6, V, S)
             _emit(n, F, J, pp, pc, Rp, Rc, Rm, c6, S, A, piv, B, PP, PC, RP, RC, RM, C6, RPL, FF, RCOND)
 
 
