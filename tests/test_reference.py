@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from pkm_ked import modes
 from pkm_ked.errors import SolverError
 from pkm_ked.results.static import RESIDUAL_LENGTH_M
 from pkm_ked.solvers.sweep import make_plan, solve_chunk
@@ -30,6 +31,7 @@ DATA = ROOT / "tests" / "reference"
 ROBOTS = sorted(p.stem for p in (ROOT / "robots").glob("*.yaml"))
 REL = 1e-10
 N_QUICK = 8
+CLUSTER_GAP = 1e-2  # relative omega^2 gap below which modes are compared as a subspace
 
 
 def _load(name: str):
@@ -68,6 +70,7 @@ def _rel(a: np.ndarray, b: np.ndarray) -> float:
 def _check_single(robot, ref: dict, rows) -> None:
     """The single-pose API at the reference poses ``rows`` against the file."""
     rows = np.asarray(rows)
+    names = [c.name for c in robot.pose_spec.independent]
     got = single_pose_outputs(robot, ref["ind"][rows], n_nodes=len(rows))
     assert np.array_equal(got["status"], ref["status"][rows])
     assert np.array_equal(got["modes_ok"], ref["modes_ok"][rows])
@@ -91,9 +94,81 @@ def _check_single(robot, ref: dict, rows) -> None:
         assert _blocks(got["nodes"][n][None], ref["nodes"][k][None]) <= REL
         r = ref["mode_platform"][k]
         assert np.array_equal(np.isnan(got["mode_platform"][n]), np.isnan(r))
-        assert np.all(np.abs(np.nan_to_num(got["mode_platform"][n] - r)) <= REL * np.nanmax(np.abs(r), axis=0)), n
+        if not np.isnan(r).all():
+            f = ref["frequencies"][rows[i]]
+            try:  # the next mode, where the model has one (a neighbour of the last stored)
+                nxt = modes(robot, robot.pose(**dict(zip(names, ref["ind"][rows[i]]))), len(f) + 1)
+                f_next, p_next = nxt.frequencies_hz[-1], nxt.platform[:, -1]
+            except SolverError:  # the model has no more modes with mass
+                f_next, p_next = np.nan, None
+            _check_mode_rows(got["mode_platform"][n], r, f, f_next, p_next)
         checked += 1
     assert checked == min(len(ok), len(at), len(rows))
+
+
+def _clusters(f_hz: np.ndarray) -> list[np.ndarray]:
+    """The modes in groups of neighbours closer than :data:`CLUSTER_GAP` in omega^2."""
+    w2 = np.asarray(f_hz, float) ** 2
+    cut = np.flatnonzero(np.diff(w2) > CLUSTER_GAP * w2[1:]) + 1
+    return np.split(np.arange(w2.size), cut)
+
+
+def _check_mode_rows(got: np.ndarray, ref: np.ndarray, f_hz: np.ndarray, f_next: float = np.nan,
+                     got_next: np.ndarray | None = None) -> None:
+    """The modes' platform rows (6, n_modes) against the file's, each mode to 1e-10 of its
+    largest entry; modes whose eigenvalues are closer than :data:`CLUSTER_GAP` as a
+    subspace. A mode's shape is determined only to round-off / (relative eigenvalue gap)
+    (Davis-Kahan): in a close pair (the Sprint Z3 has 45.010 and 45.046 Hz, gap 1.6e-3 in
+    omega^2) a last-bit change of the pose rotates the pair's shapes into each other by 1e-10,
+    while their span stays fixed; mass-normalized shapes of a cluster then differ by an
+    orthogonal mixing Q, taken from the orthogonal Procrustes fit of the rows. A cluster that
+    goes on past the last stored mode (``f_next``, ``got_next`` (6,): the next mode now) is
+    checked as far as the file allows: its stored shapes lie in the span of today's."""
+    n = len(f_hz)
+    for c in _clusters(f_hz if got_next is None else np.append(f_hz, f_next)):
+        scale = np.max(np.abs(ref[:, c[c < n]]), axis=0)
+        if c[-1] == n:  # the cluster's last member is not in the file
+            if c.size == 1:
+                continue
+            G = np.column_stack([got[:, c[:-1]], got_next])
+            r = ref[:, c[:-1]]
+            fit = G @ np.linalg.lstsq(G, r, rcond=None)[0]
+            assert np.all(np.abs(fit - r) <= REL * scale), c
+            continue
+        g, r = got[:, c], ref[:, c]
+        if c.size > 1:
+            U, _, Vt = np.linalg.svd(r.T @ g)
+            r = r @ (U @ Vt)
+        assert np.all(np.abs(g - r) <= REL * scale), c
+
+
+def test_mode_rows_check_mixes_only_close_modes():
+    """The subspace comparison accepts a rotation inside a close pair and nothing else: the
+    same rotation of two well-separated modes, or a change of one mode by 1e-9, fails."""
+    rng = np.random.default_rng(3)
+    P = rng.normal(size=(6, 4))
+    c, s_ = np.cos(0.3), np.sin(0.3)
+    Q = np.array([[c, -s_], [s_, c]])
+    close = np.array([10.0, 45.010, 45.046, 80.0])
+    mixed = P.copy()
+    mixed[:, 1:3] = P[:, 1:3] @ Q
+    _check_mode_rows(mixed, P, close)
+    with pytest.raises(AssertionError):
+        _check_mode_rows(mixed, P, np.array([10.0, 40.0, 50.0, 80.0]))
+    bumped = P.copy()
+    bumped[0, 3] += 1e-9 * np.max(np.abs(P[:, 3]))
+    with pytest.raises(AssertionError):
+        _check_mode_rows(bumped, P, close)
+    # the last stored mode in a pair with the next one: checked in the pair's span
+    nxt = rng.normal(size=6)
+    last = P.copy()
+    last[:, 3] = c * P[:, 3] - s_ * nxt
+    mixed_next = s_ * P[:, 3] + c * nxt
+    _check_mode_rows(last, P, close, 80.01, mixed_next)
+    with pytest.raises(AssertionError):
+        _check_mode_rows(last, P, close, 90.0, mixed_next)
+    with pytest.raises(AssertionError):
+        _check_mode_rows(last, P, close, 80.01, rng.normal(size=6))
 
 
 @pytest.mark.parametrize("name", ROBOTS)
