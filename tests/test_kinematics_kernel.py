@@ -15,7 +15,6 @@ import pytest
 from pkm_ked.kinematics import kernel as K
 from pkm_ked.kinematics.chain import compile_robot
 from pkm_ked.kinematics.closure import coords6, evaluate
-from pkm_ked.kinematics.solve import dependent_guess
 from pkm_ked.model.robot import Limb, Origin, PoseCoordinate, PoseSpec, Robot
 from pkm_ked.solvers.sweep.batch_kinematics import _rcond_frobenius, solve_batch
 from pkm_ked.topology import load_robot
@@ -132,13 +131,40 @@ def test_newton_same_bits_in_any_chunk(name):
 
 
 @pytest.mark.parametrize("name", ["sprint_z3", "polishing_5dof", "tricept"])
-def test_dependent_guess_equals_single_pose(name):
+def test_dependent_guess_is_the_closest_orientation(name):
+    """The dependent-angle guess (the one start of every loop closure, single pose and batch)
+    is what its doc says: dependent positions 0, and dependent angles at a stationary point of
+    the Frobenius distance to the home orientation that is no farther than any point of the
+    8-per-angle grid; for the 3-PRS, phi = -psi."""
+    from pkm_ked.rotations import euler_derivatives, euler_matrix
+
     robot = load_robot(str(ROBOTS[0].parent / f"{name}.yaml"))
     spec = compile_robot(robot)
+    ks = K.kernel_spec(spec)
+    conv = robot.pose_spec.convention
     ind = random_ind(robot, 20, 5)
-    got = K.dependent_guess(K.kernel_spec(spec), ind)
+    got = K.dependent_guess(ks, ind)
+    ang = [k for k, i in enumerate(spec.dep_index) if i >= 3]
+    cols = [spec.dep_index[k] - 3 for k in ang]
+    assert np.all(got[:, [k for k in range(spec.n_dep) if k not in ang]] == 0.0)
+    grid = np.stack(np.meshgrid(*[np.arange(8) * (np.pi / 4) - np.pi] * len(cols), indexing="ij"),
+                    axis=-1).reshape(-1, len(cols))
     for n in range(20):
-        assert np.allclose(got[n], dependent_guess(spec, ind[n]), rtol=0, atol=1e-12)
+        x = np.zeros(spec.n_x)
+        x[:spec.n_dep] = got[n]
+        a = coords6(spec, ind[n], x)[3:]
+        D = euler_matrix(conv, a) - ks.R_ref
+        grad = 2.0 * np.einsum("ij,kij->k", D, euler_derivatives(conv, a))[cols]
+        # a stationary point (the Gauss-Newton iteration stops after 8 steps, converging
+        # linearly where the distance is not zero: the gradient is 2e-9 at worst here)
+        assert np.max(np.abs(grad), initial=0.0) <= 1e-8
+        trial = np.repeat(a[None], len(grid), axis=0)
+        trial[:, cols] = grid
+        cost_grid = np.sum((euler_matrix(conv, trial) - ks.R_ref) ** 2, axis=(1, 2))
+        assert np.sum(D ** 2) <= cost_grid.min() + 1e-12
+        if name == "sprint_z3":  # phi = -psi, the zero-twist orientation
+            c = dict(zip(spec.names, coords6(spec, ind[n], x)))
+            assert math.isclose(math.remainder(c["phi"] + c["psi"], 2 * math.pi), 0.0, abs_tol=1e-8)
 
 
 def test_newton_converges_to_closure():

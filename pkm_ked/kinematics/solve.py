@@ -1,13 +1,14 @@
 """The pose solve: independent coordinates -> dependent coordinates and every joint variable.
 
 Unknowns x = [dependent pose coordinates, joint variables of every limb's non-closing
-joints]; residuals: every limb's loop-closure equations (:mod:`.closure`). Solved with
+joints]; residuals: every limb's loop-closure equations (:mod:`.closure`). Solved by the
+compiled Newton iteration the sweeps use (:mod:`.kernel`); where it does not converge, by
 ``scipy.optimize.least_squares`` (Levenberg-Marquardt, analytic Jacobian), then polished by
 Gauss-Newton steps to the ``tolerances.closure_position_m`` level.
 
 Initial guess: a previous :class:`~pkm_ked.model.pose.Pose` (``initial=``, a warm start: it keeps
 that pose's assembly branch); otherwise dependent positions 0, dependent angles those closest
-to the home orientation (:func:`dependent_guess`), and each limb's joints from its closed
+to the home orientation (:func:`.kernel.dependent_guess`), and each limb's joints from its closed
 form (:mod:`.closed_form`, branch picked by ``Joint.initial``) where the chain is recognized,
 else ``Joint.initial`` values, else 0. If that cold start does not close the loops, the pose
 is reached by continuation from home (:func:`_continuation`) before it is declared out of
@@ -28,7 +29,7 @@ from ..model.pose import Pose
 from ..tolerances import tolerances as _tol
 from .chain import LimbSpec, RobotSpec, compile_robot
 from .closed_form import LimbUnreachable, closed_form_ik, limb_pattern
-from ..rotations import euler_derivatives, euler_matrix
+from . import kernel as _kernel
 from .closure import Evaluation, coords6, evaluate, platform_frame
 from .state import limb_state
 
@@ -99,51 +100,12 @@ def _x_from_pose(spec: RobotSpec, pose: Pose) -> np.ndarray:
     return x
 
 
-def _reference_rotation(spec: RobotSpec) -> np.ndarray:
-    """The platform orientation at the home independent values with dependent angles 0."""
-    home = np.array([c.home for c in spec.robot.pose_spec.independent])
-    c6 = coords6(spec, home, np.zeros(spec.n_x))
-    return euler_matrix(spec.robot.pose_spec.convention, c6[3:])
-
-
-def dependent_guess(spec: RobotSpec, ind: np.ndarray) -> np.ndarray:
-    """Initial dependent coordinates (n_dep,): positions 0; angles those bringing the
-    platform orientation closest (Frobenius) to the home reference orientation — a grid of
-    8 values per dependent angle, then Gauss-Newton. For the 3-PRS this gives phi = -psi,
-    the zero-twist orientation that Eq. (4) confirms."""
-    x = np.zeros(spec.n_x)
-    dep_ang = [k for k, i in enumerate(spec.dep_index) if i >= 3]
-    if not dep_ang:
-        return x[:spec.n_dep]
-    conv = spec.robot.pose_spec.convention
-    R_ref = _reference_rotation(spec)
-    cols = [spec.dep_index[k] for k in dep_ang]
-    grid = np.stack(np.meshgrid(*[np.arange(8) * (np.pi / 4) - np.pi] * len(cols), indexing="ij"),
-                    axis=-1).reshape(-1, len(cols))
-    base = coords6(spec, ind, x)
-    angles = np.repeat(base[None, 3:], len(grid), axis=0)
-    angles[:, [c - 3 for c in cols]] = grid
-    cost = np.sum((euler_matrix(conv, angles) - R_ref) ** 2, axis=(1, 2))
-    a = angles[int(np.argmin(cost))]
-    for _ in range(8):
-        D = euler_derivatives(conv, a)[[c - 3 for c in cols]]
-        r = (euler_matrix(conv, a) - R_ref).ravel()
-        J = D.reshape(len(cols), 9).T
-        step = np.linalg.lstsq(J, r, rcond=None)[0]
-        a[[c - 3 for c in cols]] -= step
-        if np.max(np.abs(step)) < 1e-12:
-            break
-    out = x[:spec.n_dep]
-    out[dep_ang] = a[[c - 3 for c in cols]]
-    return out
-
-
 def initial_x(spec: RobotSpec, ind: np.ndarray, values: dict, initial: Pose | None = None) -> np.ndarray:
     """The initial guess x0 (n_x,) (see the module doc)."""
     if initial is not None:
         return _x_from_pose(spec, initial)
     x = np.zeros(spec.n_x)
-    x[:spec.n_dep] = dependent_guess(spec, ind)
+    x[:spec.n_dep] = _kernel.dependent_guess(_kernel.kernel_spec(spec), ind[None])[0]
     p, R, _ = platform_frame(spec, coords6(spec, ind, x))
     for ls in spec.limbs:
         p_A, R_A = p + R @ ls.p_po, R @ ls.R_po
@@ -208,6 +170,17 @@ def _solve_x(spec: RobotSpec, ind: np.ndarray, x0: np.ndarray,
         x = res.x
     x = _polish(prob, x)
     return x, prob.eval(x)
+
+
+def _solve_kernel(spec: RobotSpec, ind: np.ndarray, x0: np.ndarray) -> tuple[np.ndarray, Evaluation] | None:
+    """Newton from x0 by the compiled loop-closure kernel (:mod:`.kernel`, the sweeps' own),
+    to :func:`_polish`'s tolerance: (x, ev), or None where it does not converge (then the
+    least-squares path decides)."""
+    x, converged, _, _ = _kernel.newton(_kernel.kernel_spec(spec), ind[None], x0[None])
+    if not converged[0]:
+        return None
+    x = x[0]
+    return x, evaluate(spec, coords6(spec, ind, x), x[spec.n_dep:], jac=False)
 
 
 def _closed(ev: Evaluation) -> bool:
@@ -331,7 +304,7 @@ def solve_pose(robot: Robot, coords: Mapping[str, float] | None = None, *, check
     spec = compile_robot(robot)
     ind, values = validate_coords(robot, coords, check_range)
     x0 = initial_x(spec, ind, values, initial)
-    x, ev = _solve_x(spec, ind, x0)
+    x, ev = _solve_kernel(spec, ind, x0) or _solve_x(spec, ind, x0)
     if not _closed(ev) and initial is None:
         alt = _continuation(spec, ind, values)
         if alt is not None:
