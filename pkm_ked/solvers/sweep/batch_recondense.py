@@ -44,17 +44,10 @@ from ...assembly.dofs import NODE_TOL_M, Body
 from ...model.inertia import overlap_inertia
 from ...kinematics.spring_frames import spring_block
 from .batch_limbs import FIELDS, JointMap, condense_batch, local_transforms
+from .batch_kinematics import hat_b
 
 __all__ = ["LimbStructure", "limb_structure", "recondense_batch", "FIELDS"]
 
-
-
-def _hat(w: np.ndarray) -> np.ndarray:
-    H = np.zeros(w.shape[:-1] + (3, 3))
-    H[..., 0, 1], H[..., 0, 2] = -w[..., 2], w[..., 1]
-    H[..., 1, 0], H[..., 1, 2] = w[..., 2], -w[..., 0]
-    H[..., 2, 0], H[..., 2, 1] = -w[..., 1], w[..., 0]
-    return H
 
 
 def _rigid_map_b(p: np.ndarray, p_n: np.ndarray) -> np.ndarray:
@@ -62,7 +55,7 @@ def _rigid_map_b(p: np.ndarray, p_n: np.ndarray) -> np.ndarray:
     d = p - p_n
     A = np.zeros(d.shape[:-1] + (6, 6))
     A[..., np.arange(6), np.arange(6)] = 1.0
-    A[..., :3, 3:] = -_hat(d)
+    A[..., :3, 3:] = -hat_b(d)
     return A
 
 
@@ -311,7 +304,7 @@ def _add_rigid(M, Fg, ix, mass, com, I_c, node):
     :func:`pkm_ked.assembly.bodies.rigid_body_mass` and ``rigid_body_weight``)."""
     n = mass.shape[0]
     r = com - node
-    H = _hat(r)
+    H = hat_b(r)
     m = mass[:, None, None]
     Mb = np.zeros((n, 6, 6))
     Mb[:, :3, :3] = m * np.eye(3)
@@ -340,7 +333,6 @@ def recondense_batch(robot, limb_index: int, bp, rows: np.ndarray, *, modes: boo
     per-pose path (see the module doc); ``n_internal`` the reduced internal dof (all
     fixed-interface modes)."""
     rows = np.asarray(rows, dtype=int)
-    n = rows.size
     if structure is None:
         def make_sub():
             from .core import _limb_state
