@@ -18,9 +18,10 @@ source:
     reason: >-
       IDENTIFIED by pkm_ked.validation.identify.identify_sprint_z3 (mode com): fitted, together with platform.center_of_mass,
       to Table 2's eps_px = 363.67 um and xi_py = -3.0686e-4 rad at the home pose (p_z = 875 mm, theta
-      = psi = 0), on this file's branch. Exactly determined (2 parameters, 2 numbers): residuals -1.8e-17
-      m and 0.0e+00 rad; the +- is the effect of the printed digits only. These two numbers therefore
-      do not count as reproduced. Supersedes the assumed section of robots/sprint_z3_massless_limbs.yaml.
+      = psi = 0), on this file's branch. Exactly determined (2 parameters, 2 numbers): residuals 0 m to
+      round-off (below 1e-12 of the target) and 0 rad to round-off (below 1e-12 of the target); the +-
+      is the effect of the printed digits only. These two numbers therefore do not count as reproduced.
+      Supersedes the assumed section of robots/sprint_z3_massless_limbs.yaml.
   - path: platform.center_of_mass
     value: '[0, 0, -0.359346 m] (+- 8.2e-05 m from the printed digits)'
     reason: >-

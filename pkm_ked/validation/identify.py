@@ -161,6 +161,16 @@ class IdentificationResult:
 TABLE2_FIT = {"eps_px": (363.67e-6, 0.005e-6), "xi_py": (-3.0686e-4, 0.00005e-4)}
 
 
+def _residual_text(residual: dict, key: str, unit: str) -> str:
+    """A fit residual for the robot file: its value, or "0 to round-off" below 1e-12 of the
+    target (where the digits printed would be those of the last bits of the solve, and the
+    file would change with them)."""
+    r = float(residual[key])
+    if abs(r) <= 1e-12 * abs(TABLE2_FIT[key][0]):
+        return f"0 {unit} to round-off (below 1e-12 of the target)"
+    return f"{r:.1e} {unit}"
+
+
 def _responses(robot: Robot, coords: dict, s: float, pose=None):
     """Platform displacement (6,) at the reference point under the gravity load at B and
     under its moment per metre of centre-of-mass height ((0, 0, 1 m) x F, platform w axis),
@@ -344,7 +354,8 @@ def write_identified_robot(source_file: str | Path, out_file: str | Path, ident:
          f"IDENTIFIED by pkm_ked.validation.identify.identify_sprint_z3 (mode com): fitted, together with "
          f"platform.center_of_mass, to Table 2's eps_px = 363.67 um and xi_py = -3.0686e-4 rad at the home "
          f"pose (p_z = 875 mm, theta = psi = 0), on this file's branch. Exactly determined (2 parameters, "
-         f"2 numbers): residuals {ident.residual['eps_px']:.1e} m and {ident.residual['xi_py']:.1e} rad; the "
+         f"2 numbers): residuals {_residual_text(ident.residual, 'eps_px', 'm')} and "
+         f"{_residual_text(ident.residual, 'xi_py', 'rad')}; the "
          f"+- is the effect of the printed digits only. These two numbers therefore do not count as "
          f"reproduced. Supersedes the assumed section of {rel}."),
         ("platform.center_of_mass",
