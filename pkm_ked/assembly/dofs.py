@@ -24,7 +24,7 @@ from typing import Literal
 
 import numpy as np
 
-from ..rotations import hat
+from ..rotations import cross3, hat
 
 __all__ = ["Body", "hat", "rigid_map", "point_map", "move_wrench", "NODE_TOL_M"]
 
@@ -45,7 +45,9 @@ def move_wrench(w, p_from, p_to) -> np.ndarray:
     the moment gains (p_from - p_to) x force. Equals ``rigid_map(p_from, p_to).T @ w``."""
     w = np.asarray(w, dtype=float)
     out = w.copy()
-    out[3:] = w[3:] + np.cross(np.asarray(p_from, float) - np.asarray(p_to, float), w[:3])
+    # cross3: every body's equilibrium moves each joint's wrench, where np.cross's set-up
+    # dominates for one 3-vector
+    out[3:] = w[3:] + cross3(np.asarray(p_from, float) - np.asarray(p_to, float), w[:3])
     return out
 
 
