@@ -31,6 +31,7 @@ from pydantic import (BaseModel, BeforeValidator, ConfigDict, ValidationError, W
 from pydantic_core import PydanticCustomError
 
 from .. import units as U
+from .schema_types import _quantity as schema_quantity
 
 __all__ = ["ClearanceDistribution", "BearingSpec", "UClearance", "CompositeSClearance",
            "clearance_bounds"]
@@ -42,9 +43,7 @@ def _err(message, expected, got, hint=""):
 
 
 def _to_si(value, dim):
-    """The robot file's own quantity parser (schema imports this module: look it up lazily)."""
-    from .schema import _quantity as schema_quantity
-
+    """The robot file's own quantity parser."""
     return schema_quantity(dim).__metadata__[0].func(value)
 
 

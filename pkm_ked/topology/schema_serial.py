@@ -16,7 +16,7 @@ import numpy as np
 from pydantic import AfterValidator, BeforeValidator, Field, model_validator
 from pydantic_core import PydanticCustomError
 
-from .schema import (Base, Inertia, NonNegMass, OriginSpec, PosLength, PosPressure, RawQuantity,
+from .schema_types import (Base, Inertia, NonNegMass, OriginSpec, PosLength, PosPressure, RawQuantity,
                      Vec3Length, _axis_before, _quantity)
 from .. import units as U
 
