@@ -313,38 +313,93 @@ def test_platform_at_interpolates_the_rigid_motion(polishing):
         m.platform_at(3.0)
 
 
+def _assert_same_motion(got, ref, tol):
+    """Every body's motion, joint rate and acceleration and pose coordinate of ``got`` equals
+    ``ref``'s to ``tol`` relative to the field's largest magnitude (at least 1)."""
+    assert list(got.bodies) == list(ref.bodies)
+    for key, b in ref.bodies.items():
+        for field in ("R", "p_O", "v_O", "a_O", "omega", "alpha"):
+            a, r = getattr(got.bodies[key], field), getattr(b, field)
+            assert np.abs(a - r).max() <= tol * max(np.abs(r).max(), 1.0), (key, field)
+    for g, want in ((got.joint_rates, ref.joint_rates), (got.joint_accelerations, ref.joint_accelerations)):
+        assert list(g) == list(want)
+        for key in want:
+            assert np.abs(g[key] - want[key]).max() <= tol * max(np.abs(want[key]).max(), 1.0), key
+    for a, r in ((got.coords, ref.coords), (got.coords_d, ref.coords_d), (got.coords_dd, ref.coords_dd)):
+        assert np.abs(a - r).max() <= tol * max(np.abs(r).max(), 1.0)
+
+
+def _robot_and_trajectory(name):
+    robot = pk.load_robot(ROBOTS / f"{name}.yaml")
+    if name == "polishing_5dof":  # its own trajectory (it drives the serial chain too)
+        return robot, pk.trajectory.load("polishing-eq38", robot), np.linspace(0.0, 40.0, 13)
+    # as test_rigid_motion_fd_other_robots, within the coordinates' ranges
+    return robot, _oscillating(robot), np.linspace(0.4, 1.1, 13)
+
+
 @pytest.mark.parametrize("name", ["polishing_5dof", "sprint_z3", "hexapod_6ups", "rps_3", "tricept"])
-def test_batched_rigid_motion_equals_the_per_sample_loop(name, monkeypatch):
-    """The batched path (every sample's closure at once, then the rates, bias and
-    accelerations of all samples together) against the per-sample loop: with the batched
-    closure as each sample's Newton start the same to round-off; with no batched closure at
-    all (each Newton from the previous sample's predictor) to the closure's tolerance."""
+def test_batched_rigid_motion_equals_the_per_sample_path(name, monkeypatch):
+    """The rates, bias and accelerations of all samples at once against the same samples one
+    at a time (the batch of one a re-solved sample takes): the same to round-off; with no
+    batched closure at all (each sample's Newton from the previous sample's predictor) the
+    same to the closure's tolerance."""
     import importlib
 
     rmod = importlib.import_module("pkm_ked.trajectory.rigid_motion")  # the module, not the function
-    robot = pk.load_robot(ROBOTS / f"{name}.yaml")
-    if name == "polishing_5dof":  # its own trajectory (it drives the serial chain too)
-        tr, t = pk.trajectory.load("polishing-eq38", robot), np.linspace(0.0, 40.0, 13)
-    else:  # as test_rigid_motion_fd_other_robots, within the coordinates' ranges
-        tr, t = _oscillating(robot), np.linspace(0.4, 1.1, 13)
+    robot, tr, t = _robot_and_trajectory(name)
     fast = rmod.rigid_motion(robot, tr, t)
+    rates = rmod._rates
+
+    def one_at_a_time(spec, X, Xd, Xdd, x, evs):
+        parts = [rates(spec, X[i:i + 1], Xd[i:i + 1], Xdd[i:i + 1], x[i:i + 1], evs[i:i + 1])
+                 for i in range(len(evs))]
+        return tuple(np.concatenate(p) for p in zip(*parts))
+
     with monkeypatch.context() as m:
-        m.setattr(rmod, "_batched", lambda *a, **k: None)
+        m.setattr(rmod, "_rates", one_at_a_time)
         loop = rmod.rigid_motion(robot, tr, t)
     with monkeypatch.context() as m:
         m.setattr(rmod, "_batch_x", lambda *a, **k: None)
         cold = rmod.rigid_motion(robot, tr, t)
-    for ref, tol in ((loop, 1e-12), (cold, 1e-8)):
-        assert list(fast.bodies) == list(ref.bodies)
-        for key, b in ref.bodies.items():
-            for field in ("R", "p_O", "v_O", "a_O", "omega", "alpha"):
-                a, r = getattr(fast.bodies[key], field), getattr(b, field)
-                assert np.abs(a - r).max() <= tol * max(np.abs(r).max(), 1.0), (key, field)
-        for got, want in ((fast.joint_rates, ref.joint_rates),
-                          (fast.joint_accelerations, ref.joint_accelerations)):
-            assert list(got) == list(want)
-            for key in want:
-                assert np.abs(got[key] - want[key]).max() <= tol * max(np.abs(want[key]).max(), 1.0)
-        for a, r in ((fast.coords, ref.coords), (fast.coords_d, ref.coords_d),
-                     (fast.coords_dd, ref.coords_dd)):
-            assert np.abs(a - r).max() <= tol * max(np.abs(r).max(), 1.0)
+    _assert_same_motion(fast, loop, 1e-12)
+    _assert_same_motion(fast, cold, 1e-8)
+
+
+@pytest.mark.parametrize("name", ["polishing_5dof", "hexapod_6ups"])
+def test_batched_sample_off_the_branch_is_solved_from_its_predictor(name, monkeypatch):
+    """A sample whose batched closure jumps away from the previous sample's branch (here a
+    joint angle wrapped by 2 pi, or a sample the batch did not close) is solved on its own
+    from the previous sample's predictor: the motion is the continuous one, to the closure's
+    tolerance, and the later samples still take the batched closure."""
+    import importlib
+
+    rmod = importlib.import_module("pkm_ked.trajectory.rigid_motion")
+    robot, tr, t = _robot_and_trajectory(name)
+    ref = rmod.rigid_motion(robot, tr, t)
+    from pkm_ked.kinematics.chain import compile_robot
+
+    spec = compile_robot(robot)
+    ls = next(ls for ls in spec.limbs if any(js.type in ("R", "U") for js in ls.joints[:-1]))
+    js = next(js for js in ls.joints[:-1] if js.type in ("R", "U"))
+    col = ls.x_offset + js.offset
+    batch_x = rmod._batch_x
+    solved = []
+
+    def jumping(robot, X):
+        xb = batch_x(robot, X)
+        xb[4, col] += 2.0 * np.pi  # the same pose, another value of the angle
+        xb[7] = np.nan  # not closed by the batch
+        return xb
+
+    def counted(*args):
+        solved.append(args[4])
+        return rmod_solved(*args)
+
+    rmod_solved = rmod._solved
+    with monkeypatch.context() as m:
+        m.setattr(rmod, "_batch_x", jumping)
+        m.setattr(rmod, "_solved", counted)
+        got = rmod.rigid_motion(robot, tr, t)
+    assert solved == [float(t[0]), float(t[4]), float(t[7])]  # the first sample and the two off the batch
+    _assert_same_motion(got, ref, 1e-8)
+    assert abs(got.poses[4].joint(js.joint.key).q[0] - ref.poses[4].joint(js.joint.key).q[0]) < 1e-8
