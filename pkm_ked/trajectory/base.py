@@ -100,30 +100,30 @@ class _Slowed(Trajectory):
         return st.x, st.xd / s, st.xdd / s**2, st.q, st.qd / s, st.qdd / s**2
 
 
+def _not_among(traj: Trajectory, names, allowed, what: str, among: str) -> list:
+    """A ModelIssue per name of the trajectory's ``names`` not in ``allowed``: "trajectory
+    {what} {name!r} is not {among}" (file and header line of a table)."""
+    return [ModelIssue(f"trajectory {what} {n!r} is not {among}", path=n, file=getattr(traj, "file", None),
+                       line=getattr(traj, "header_line", None), expected=f"one of {list(allowed)}",
+                       got=repr(n))
+            for n in names if n not in allowed]
+
+
 def check_compatible(robot, traj: Trajectory) -> None:
     """ModelError unless the trajectory's coordinates are exactly the robot's independent
     pose coordinates and its serial joints those of the robot's serial chain."""
     want = tuple(c.name for c in robot.pose_spec.independent)
     chain = getattr(robot, "serial_chain", None)
     want_q = chain.joint_names if chain is not None else ()
-    issues = []
-    for n in traj.coordinates:
-        if n not in want:
-            issues.append(ModelIssue(f"trajectory coordinate {n!r} is not an independent pose "
-                                     f"coordinate of robot {robot.name!r}", path=n,
-                                     file=getattr(traj, "file", None), line=getattr(traj, "header_line", None),
-                                     expected=f"one of {list(want)}", got=repr(n)))
+    issues = _not_among(traj, traj.coordinates, want, "coordinate",
+                        f"an independent pose coordinate of robot {robot.name!r}")
     missing = [n for n in want if n not in traj.coordinates]
     if missing:
         issues.append(ModelIssue(f"trajectory {traj.name!r} lacks pose coordinates {missing}",
                                  file=getattr(traj, "file", None), expected=f"all of {list(want)}",
                                  got=repr(list(traj.coordinates))))
-    for n in traj.serial_joints:
-        if n not in want_q:
-            issues.append(ModelIssue(f"trajectory joint {n!r} is not a movable joint of robot "
-                                     f"{robot.name!r}'s serial chain", path=n,
-                                     file=getattr(traj, "file", None), line=getattr(traj, "header_line", None),
-                                     expected=f"one of {list(want_q)}", got=repr(n)))
+    issues += _not_among(traj, traj.serial_joints, want_q, "joint",
+                         f"a movable joint of robot {robot.name!r}'s serial chain")
     if want_q and tuple(traj.serial_joints) != want_q and not any(
             n not in want_q for n in traj.serial_joints):
         issues.append(ModelIssue(f"trajectory {traj.name!r} must drive the serial joints {list(want_q)} "
