@@ -29,6 +29,7 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import eigsh
 
 from ..assembly import assemble, eliminate
+from ..assembly.synthesis import check_pose
 from ..errors import SolverError
 
 __all__ = ["ModalResult", "LimbModeShapes", "modes", "modes_of", "reduced_matrices", "DENSE_MAX"]
@@ -165,13 +166,7 @@ def modes_of(asm, n: int = 6, *, solver: str = "auto") -> ModalResult:
     """The ``n`` lowest modes of an assembled robot (:func:`pkm_ked.assembly.assemble`).
     ``solver``: ``"auto"`` (dense up to :data:`DENSE_MAX` reduced dof), ``"dense"`` or
     ``"sparse"``."""
-    try:
-        ok = not isinstance(n, (bool, str)) and int(n) == n and n >= 1
-    except (TypeError, ValueError):
-        ok = False
-    if not ok:
-        raise SolverError(f"the number of modes must be a positive integer; got {n!r}")
-    n = int(n)
+    n = _check_n(n)
     elim, K_r, M_r = reduced_matrices(asm)
     n_r = K_r.shape[0]
     if n > n_r:
@@ -203,9 +198,16 @@ def modes_of(asm, n: int = 6, *, solver: str = "auto") -> ModalResult:
     if not np.all(np.isfinite(w2)) or np.any(w2 <= 0.0):
         raise SolverError("a natural frequency is zero or not real: the robot is a mechanism at "
                           "this pose (a zero-energy mode)")
+    return _result(asm, w2, np.asarray(elim.Z @ Y), kind)
+
+
+def _result(asm, w2: np.ndarray, Phi: np.ndarray, kind: str) -> ModalResult:
+    """The :class:`ModalResult` of eigenvalues ``w2`` (n,) rad^2/s^2 and mass-normalized
+    shapes ``Phi`` (n_dof, n) in the dof order of ``asm`` (an Assembly, or what
+    :func:`pkm_ked.solvers.sweep.recover_modes.modal_structure` gives of it); ``Phi`` is
+    changed in place."""
     # sign convention: the largest platform (else overall) component of each mode positive
-    Phi = np.asarray(elim.Z @ Y)
-    for i in range(n):
+    for i in range(Phi.shape[1]):
         col = Phi[:6, i] if np.any(Phi[:6, i]) else Phi[:, i]
         if col[int(np.argmax(np.abs(col)))] < 0:
             Phi[:, i] = -Phi[:, i]
@@ -215,8 +217,38 @@ def modes_of(asm, n: int = 6, *, solver: str = "auto") -> ModalResult:
                        solver=kind)
 
 
+def _check_n(n) -> int:
+    """``n`` as a positive int; SolverError otherwise."""
+    try:
+        ok = not isinstance(n, (bool, str)) and int(n) == n and n >= 1
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        raise SolverError(f"the number of modes must be a positive integer; got {n!r}")
+    return int(n)
+
+
 def modes(robot, pose, n: int = 6, *, solver: str = "auto") -> ModalResult:
     """The ``n`` lowest natural frequencies (Hz) and mass-normalized mode shapes of
     ``robot`` at ``pose`` (a solved :class:`pkm_ked.model.pose.Pose`). Raises SolverError for a
-    mechanism."""
+    mechanism.
+
+    ``solver`` ``"auto"`` and ``"dense"``: by the batched core with a batch of one
+    (:func:`pkm_ked.solvers.sweep.recover_modes.modal_core`: each limb condensed in its frame
+    with all its fixed-interface modes, which is the whole model exactly, and its dof
+    recovered from the platform's motion and its modal coordinates); the same result as the
+    whole assembly's (:func:`modes_of`) to round-off. Where the core refuses (a limb it cannot
+    condense, a mechanism, fewer modes with mass than asked for, a model for the sparse
+    solver) and with ``"sparse"``, the whole assembly is solved, which names the cause."""
+    from .sweep.recover_modes import modal_core
+
+    n = _check_n(n)
+    if solver in ("auto", "dense"):
+        check_pose(robot, pose)
+        try:
+            got = modal_core(robot, pose, n, DENSE_MAX if solver == "auto" else None)
+        except SolverError:
+            got = None
+        if got is not None:
+            return _result(*got, "dense")
     return modes_of(assemble(robot, pose), n, solver=solver)

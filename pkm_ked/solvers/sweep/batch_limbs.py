@@ -226,7 +226,7 @@ def condense_batch(K, M, C, Fg, Q, R_L, joints, *, modes: bool, n_modes: int | N
     nz = Z.shape[-1]
     eye_z = np.eye(nz)
     Kzz = np.where((status == 0)[:, None, None], _sym(Zt @ K_ss @ Z), eye_z)
-    _, ok_k = _chol_ok(Kzz)
+    Lk, ok_k = _chol_ok(Kzz)
     status[(status == 0) & ~ok_k] = INTERIOR_MECHANISM
     Y = _solve_ok(Kzz, np.concatenate([-Zt @ (K_ss @ U_p + K_si), Zt @ F_s], axis=-1), status)
     good = status == 0
@@ -273,10 +273,18 @@ def condense_batch(K, M, C, Fg, Q, R_L, joints, *, modes: bool, n_modes: int | N
         else:
             status[good & ~ok_m] = SINGULAR_MASS
             good = status == 0
-            # Lm^-1 Kzz Lm^-T: the generalized symmetric-definite problem in standard form
-            Li = np.linalg.solve(np.where(good[:, None, None], Lm, eye_z), np.broadcast_to(eye_z, Lm.shape))
-            w2, V = np.linalg.eigh(_sym(Li @ Kzz @ np.swapaxes(Li, -1, -2)))
-            Phi = np.swapaxes(Li, -1, -2) @ V
+            # the reciprocal problem Mzz y = mu Kzz y (mu = 1/omega2) in standard form by Kzz's
+            # factor, Lk^-1 Mzz Lk^-T: the low modes keep full relative accuracy (Lm^-1 Kzz Lm^-T
+            # by Mzz's factor gives them only to eps * omega2_max / omega2, and their shapes'
+            # error carries into the modes of the whole robot recovered from them)
+            Li = np.linalg.solve(np.where(good[:, None, None], Lk, eye_z), np.broadcast_to(eye_z, Lk.shape))
+            mu, V = np.linalg.eigh(_sym(Li @ Mzz @ np.swapaxes(Li, -1, -2)))
+            mu, V = mu[..., ::-1], V[..., ::-1]
+            status[good & ~(mu[:, -1] > 0.0)] = SINGULAR_MASS  # Mzz positive definite only to round-off
+            good = status == 0
+            mu = np.where(good[:, None], mu, 1.0)
+            w2 = 1.0 / mu
+            Phi = (np.swapaxes(Li, -1, -2) @ V) / np.sqrt(mu)[:, None, :]  # Phi^T Mzz Phi = I
         Psi = Z @ Phi
         X_wt = np.swapaxes(X_w, -1, -2)
         data["M_bb"] = _sym(M_ii + M_is @ X_w + X_wt @ M_si + X_wt @ M_ss @ X_w)

@@ -52,7 +52,7 @@ from .batch_limbs import FIELDS, LimbCondensed, condense_limb, same_condensed
 from .limits import mark_joint_limits
 
 __all__ = ["SweepPlan", "LimbPlan", "make_plan", "solve_chunk", "solve_poses", "solve_posed", "poses_batch",
-           "check_invariance", "limb_signature",
+           "check_invariance", "limb_signature", "cb_reciprocal",
            "STATUS", "OUTPUTS", "reference_poses"]
 
 STATUS = ("ok", "unreachable", "singular", "stroke", "joint_limit")
@@ -485,13 +485,19 @@ def _spd_ok(K: np.ndarray) -> np.ndarray:
     return good & (w[:, 0] > _tol.zero_eigenvalue_rel * np.maximum(w[:, -1], 1e-300))
 
 
-def _frequencies(plan: SweepPlan, K: np.ndarray, M_p: np.ndarray, P: list, cond: list, rows: np.ndarray):
-    """Lowest plan.n_modes frequencies (len(rows), n) of the Craig-Bampton model."""
-    n_out = plan.n_modes
+def cb_reciprocal(K: np.ndarray, M_p: np.ndarray, P: list, cond: list, rows: np.ndarray):
+    """The Craig-Bampton model of the poses ``rows`` as the reciprocal standard eigenproblem
+    A y = mu y (mu = 1/omega^2): with the Cartesian stiffness K = L L^T (N, 6, 6), the
+    platform's mass ``M_p`` (N, 6, 6) at the reference point, the interface maps ``P`` (per
+    limb (N, 6, 6)) and the limbs' Craig-Bampton data ``cond`` (per limb ``M_bb``, ``omega2``,
+    ``M_eb`` with a leading pose axis), in the coordinates x = [L^T u_ref; sqrt(omega2) eta]:
+
+        A = [[L^-1 M00 L^-T, L^-1 M_eb^T / sqrt(omega2)], [., diag(1/omega2)]],
+        M00 = M_p + sum_l P_l^T M_bb,l P_l,  M_eb = [M_eb,l P_l]_l.
+
+    Returns ``(A (Nr, n_tot, n_tot), L^-1 (Nr, 6, 6), sizes)`` (``sizes``: the limbs' modes
+    kept, n_tot = 6 + sum(sizes))."""
     Nr = rows.size
-    out = np.full((Nr, n_out), np.nan)
-    if Nr == 0:
-        return out
     sizes = [c["omega2"].shape[-1] for c in cond]
     n_tot = 6 + sum(sizes)
     M00 = M_p[rows].copy()
@@ -513,12 +519,29 @@ def _frequencies(plan: SweepPlan, K: np.ndarray, M_p: np.ndarray, P: list, cond:
         A[:, o:o + m, :6] = np.swapaxes(B, -1, -2)
         A[:, np.arange(o, o + m), np.arange(o, o + m)] = 1.0 / c["omega2"][rows]
         o += m
+    return A, Li, sizes
+
+
+#: mu / mu_max of the reciprocal problem at or below which a mode is massless (an infinite
+#: frequency)
+MASSLESS_MU_REL = 1e-12
+
+
+def _frequencies(plan: SweepPlan, K: np.ndarray, M_p: np.ndarray, P: list, cond: list, rows: np.ndarray):
+    """Lowest plan.n_modes frequencies (len(rows), n) of the Craig-Bampton model."""
+    n_out = plan.n_modes
+    Nr = rows.size
+    out = np.full((Nr, n_out), np.nan)
+    if Nr == 0:
+        return out
+    A, _, sizes = cb_reciprocal(K, M_p, P, cond, rows)
+    n_tot = 6 + sum(sizes)
     if n_out > n_tot:
         raise SolverError(f"{n_out} natural frequencies asked for, but the sweep's modal model has only "
                           f"{n_tot} dof (6 platform + {n_tot - 6} limb modes); ask for at most {n_tot}"
                           + (" or keep more fixed-interface modes per limb (cb_modes)" if plan.modal == "reduced" else ""))
     mu = np.linalg.eigvalsh(A)[:, ::-1][:, :n_out]
-    massive = mu > 1e-12 * np.maximum(mu[:, :1], 1e-300)
+    massive = mu > MASSLESS_MU_REL * np.maximum(mu[:, :1], 1e-300)
     if not massive.all():
         n_have = int(massive.sum(axis=1).min())
         raise SolverError(f"{n_out} natural frequencies asked for, but at some poses the model has only "
