@@ -106,16 +106,20 @@ def test_core_modes_equal_assembly(name, monkeypatch):
             np.testing.assert_array_equal(dense.shapes, core.shapes)
 
 
-def test_core_modes_at_a_pose_of_another_branch(monkeypatch):
+@pytest.mark.parametrize("element", ["euler-bernoulli", "timoshenko", "curvature-18"])
+def test_core_modes_at_a_pose_of_another_branch(element, monkeypatch):
     """A hand-made pose on another assembly branch (the 3-PRS fixture's closed-form lower
-    branch): the pose-invariant limbs are condensed at that pose (as the statics)."""
+    branch): the pose-invariant limbs are condensed at that pose (as the statics); every
+    element kind (curvature-18: nine dof a node, its curvatures recovered too). At a pose the
+    fixture's kinematics solves that is a mechanism, the core refuses and the assembly's
+    error is raised."""
     from asm_fixtures import pose_3prs, robot_3prs
 
-    robot = robot_3prs(n_elements=4, carriage_mass=6.0)
+    robot = robot_3prs(n_elements=4, element=element, carriage_mass=6.0)
     pose = pose_3prs(robot, 0.8, 0.3, 0.86)
     asm = assemble(robot, pose)
-    n, complete = _n_modes(asm)
-    _compare_modes(_core(robot, pose, n, monkeypatch), modal.modes_of(asm, n), asm, complete)
+    _compare_modes(_core(robot, pose, N, monkeypatch), modal.modes_of(asm, N), asm)
+    _same_error(robot, robot.pose(theta=0.3, psi=0.8), N)
 
 
 def _same_error(robot, pose, n, **kw):
