@@ -21,21 +21,14 @@ import numpy as np
 
 from ..model.serial_chain import SerialChain
 
-__all__ = ["FrameMotion", "ChainMotion", "chain_motion", "body_frames_platform", "rot_axis_batch",
-           "MOUNT"]
+__all__ = ["FrameMotion", "ChainMotion", "chain_motion", "body_frames_platform", "offset_motion",
+           "revolute_motion", "prismatic_motion", "MOUNT"]
 
 MOUNT = "mount"
 
 
 def _skew(axis) -> np.ndarray:
     return np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
-
-
-def rot_axis_batch(axis: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Rotations (n, 3, 3) by angles ``q`` (n,) about the unit ``axis`` (3,) (Rodrigues)."""
-    K = _skew(axis)
-    s, c = np.sin(q)[:, None, None], np.cos(q)[:, None, None]
-    return np.eye(3) + s * K + (1.0 - c) * (K @ K)
 
 
 # Small fixed-size products on a long leading axis, written as one BLAS product or as
@@ -107,8 +100,38 @@ class ChainMotion:
     joint_point: dict
 
 
-def _cross(a, b):
-    return cross(a, b)
+# One joint of the forward recursion (the module doc's formulas), shared with the limbs of
+# the parallel mechanism (pkm_ked.trajectory.rigid_motion).
+
+_I3 = np.eye(3)
+
+
+def offset_motion(R, p, v, a, w, al, R_origin, p_origin):
+    """A frame fixed to a moving frame (R (n, 3, 3), p, v, a, omega w, alpha al (n, 3), base
+    frame) at the offset ``p_origin`` (3,) and rotation ``R_origin`` (3, 3) given in the moving
+    frame: its (R, p, v, a); its omega and alpha are the moving frame's."""
+    r = mat_vec(R, p_origin)
+    wr = cross(w, r)
+    R_o = R if np.array_equal(R_origin, _I3) else mat_const(R, R_origin)
+    return R_o, p + r, v + wr, a + cross(al, r) + cross(w, wr)
+
+
+def revolute_motion(R, w, al, s, axis, q, qd, qdd):
+    """The child frame of a revolute joint about ``axis`` (3,) of the frame R (n, 3, 3), ``s``
+    (n, 3) that axis in the base frame, by the angles q, rates qd, accelerations qdd (n,):
+    its (R, omega, alpha)."""
+    sq = s * qd[:, None]
+    return rotate_about(R, axis, q), w + sq, al + s * qdd[:, None] + cross(w, sq)
+
+
+def prismatic_motion(p, v, a, w, al, s, q, qd, qdd):
+    """The child origin of a prismatic joint sliding by q (n,) along ``s`` (n, 3, base frame)
+    with rates qd and accelerations qdd, on a frame with origin p, v, a and omega w, alpha al
+    (n, 3): its (p, v, a)."""
+    d = s * q[:, None]
+    wd = cross(w, d)
+    sq = s * qd[:, None]
+    return p + d, v + wd + sq, a + cross(al, d) + cross(w, wd) + 2.0 * cross(w, sq) + s * qdd[:, None]
 
 
 def chain_motion(chain: SerialChain, mount: FrameMotion, q, qd, qdd) -> ChainMotion:
@@ -123,32 +146,21 @@ def chain_motion(chain: SerialChain, mount: FrameMotion, q, qd, qdd) -> ChainMot
     m = 0
     for j in chain.joints:
         par = frames[j.parent]
-        Ro, xyz = j.origin.R, np.asarray(j.origin.xyz, float)
-        Rj = mat_const(par.R, Ro) if not np.array_equal(Ro, np.eye(3)) else par.R
-        r = mat_vec(par.R, xyz)
-        pj = par.p + r
         w, al = par.omega, par.alpha
-        wr = _cross(w, r)
-        v = par.v + wr
-        a = par.a + _cross(al, r) + _cross(w, wr)
+        Rj, pj, v, a = offset_motion(par.R, par.p, par.v, par.a, w, al, j.origin.R,
+                                     np.asarray(j.origin.xyz, float))
         if j.type == "fixed":
             frames[j.child] = FrameMotion(Rj, pj, v, a, w, al)
             axes[j.name], points[j.name] = np.zeros_like(pj), pj
             continue
         s = mat_vec(Rj, j.axis)
         axes[j.name], points[j.name] = s, pj
-        qj, qdj, qddj = q[:, m, None], qd[:, m, None], qdd[:, m, None]
         if j.type == "R":
-            Rc = rotate_about(Rj, j.axis, q[:, m])
-            sq = s * qdj
-            frames[j.child] = FrameMotion(Rc, pj, v, a, w + sq, al + s * qddj + _cross(w, sq))
+            Rc, wc, alc = revolute_motion(Rj, w, al, s, j.axis, q[:, m], qd[:, m], qdd[:, m])
+            frames[j.child] = FrameMotion(Rc, pj, v, a, wc, alc)
         else:  # P: the child origin slides by q along s
-            d = s * qj
-            wd = _cross(w, d)
-            sq = s * qdj
-            frames[j.child] = FrameMotion(
-                Rj, pj + d, v + wd + sq,
-                a + _cross(al, d) + _cross(w, wd) + 2.0 * _cross(w, sq) + s * qddj, w, al)
+            pc, vc, ac = prismatic_motion(pj, v, a, w, al, s, q[:, m], qd[:, m], qdd[:, m])
+            frames[j.child] = FrameMotion(Rj, pc, vc, ac, w, al)
         m += 1
     return ChainMotion(frames=frames, joint_axis=axes, joint_point=points)
 

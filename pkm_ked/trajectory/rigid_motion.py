@@ -146,50 +146,30 @@ def _euler_bias(conv: str, E: np.ndarray, rates: np.ndarray) -> np.ndarray:
 def _limb_recursion(ls, q, qd, qdd):
     """Forward recursion along a limb, base fixed, at n samples (joint values q, rates qd,
     accelerations qdd (n, n_vars)): per non-closing joint its child frame's (R (n, 3, 3), p,
-    v, a, omega, alpha (n, 3)), and the chain end's."""
-    from ..serial.kinematics import cross, mat_const, mat_vec
-    from ..solvers.sweep.batch_kinematics import rodrigues
+    v, a, omega, alpha (n, 3)), and the chain end's. The joints' steps are the serial chain's
+    (:func:`pkm_ked.serial.kinematics.offset_motion` and the revolute and prismatic ones)."""
+    from ..serial.kinematics import mat_vec, offset_motion, prismatic_motion, revolute_motion
 
     n = q.shape[0]
     R = np.broadcast_to(np.asarray(ls.R_mount, float), (n, 3, 3))
     p = np.broadcast_to(np.asarray(ls.p_mount, float), (n, 3))
     v, a, w, al = (np.zeros((n, 3)) for _ in range(4))
-
-    def turn(R, w, al, axis, o):
-        """A rotation by q about ``axis`` (in frame R) with rate qd and acceleration qdd."""
-        s = mat_vec(R, axis)
-        sq = s * qd[:, o, None]
-        return (R @ rodrigues(axis, q[:, o]), w + sq,
-                al + s * qdd[:, o, None] + cross(w, sq))
-
     out = []
     for js in ls.joints:
-        r = mat_vec(R, js.p_origin)
-        wr = cross(w, r)
-        a = a + cross(al, r) + cross(w, wr)
-        v = v + wr
-        p = p + r
-        R = mat_const(np.ascontiguousarray(R), js.R_origin)
+        R, p, v, a = offset_motion(R, p, v, a, w, al, js.R_origin, js.p_origin)
         if js.closing:
             return out, (R, p, v, a, w, al)
         o, t = js.offset, js.type
-        if t == "P":
-            s = mat_vec(R, js.axis)
-            d = s * q[:, o, None]
-            wd = cross(w, d)
-            sq = s * qd[:, o, None]
-            a = a + cross(al, d) + cross(w, wd) + 2.0 * cross(w, sq) + s * qdd[:, o, None]
-            v = v + wd + sq
-            p = p + d
-        elif t == "R":
-            R, w, al = turn(R, w, al, js.axis, o)
-        elif t == "U":
-            R, w, al = turn(R, w, al, js.axis, o)
-            R, w, al = turn(R, w, al, js.axis2, o + 1)
-        elif t == "S":
+        if t == "S":
             raise ModelError(f"rigid_motion: a spherical joint inside a limb ({js.joint.key}) is not "
                              "supported", path=js.joint.key, expected="S joints only as closing joints",
                              got="S inside the chain")
+        if t == "P":
+            p, v, a = prismatic_motion(p, v, a, w, al, mat_vec(R, js.axis), q[:, o], qd[:, o], qdd[:, o])
+        elif t in ("R", "U"):  # U: about its first axis, then its second in the frame after
+            for k, axis in enumerate((js.axis, js.axis2) if t == "U" else (js.axis,)):
+                R, w, al = revolute_motion(R, w, al, mat_vec(R, axis), axis, q[:, o + k], qd[:, o + k],
+                                           qdd[:, o + k])
         out.append((R, p, v, a, w, al))
     return out, None  # pragma: no cover - a limb always ends with its closing joint
 
