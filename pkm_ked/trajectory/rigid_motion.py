@@ -67,9 +67,7 @@ class BodyMotion:
     def point(self, r_body) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Position, velocity and acceleration (n, 3) of the point ``r_body`` (3,) given in
         the body frame."""
-        r = self.R @ np.asarray(r_body, float)
-        wr = np.cross(self.omega, r)
-        return self.p_O + r, self.v_O + wr, self.a_O + np.cross(self.alpha, r) + np.cross(self.omega, wr)
+        return self.frame_motion().point(r_body)
 
     def frame_motion(self):
         """As a :class:`pkm_ked.serial.kinematics.FrameMotion`."""
