@@ -672,22 +672,17 @@ def run_sprint_z3(*, out_dir: Path | None = None, figures: bool = True, maps: bo
                             "model": str(robot_file.relative_to(ROOT)) if robot_file.is_relative_to(ROOT) else str(robot_file)}
         sections["_maps"] = mp
         mom = mp["limb1"]["R_moment"]
-        tau_x_max = float(np.nanmax(np.abs(mom[..., 0])))
-        tau_z_max = float(np.nanmax(np.abs(mom[..., 2])))
         m_scale = float(np.nanmax(np.abs(mom)))
         f_scale = float(np.nanmax(np.abs(mp["limb1"]["S_force"])))
-        entries.append(Entry(id="fig10.tau_x_zero", paper=0.0, model=tau_x_max,
-                             status=Status.REPRODUCED if tau_x_max <= 1e-6 * m_scale else Status.NOT_REPRODUCED,
-                             unit="N*m", label="max |tau_C1x| over the working plane (paper: zero)",
-                             evidence={"statement": "Section 4.3: 'the reaction moments about x and z axes are zero'",
-                                       "tolerance": f"<= 1e-6 x max |tau| = {1e-6 * m_scale:.3g} N*m",
-                                       "why": "u is the revolute joint's free axis"}))
-        entries.append(Entry(id="fig10.tau_z_zero", paper=0.0, model=tau_z_max,
-                             status=Status.REPRODUCED if tau_z_max <= 1e-6 * m_scale else Status.NOT_REPRODUCED,
-                             unit="N*m", label="max |tau_C1z| over the working plane (paper: zero)",
-                             evidence={"statement": "Section 4.3: 'the reaction moments about x and z axes are zero'",
-                                       "tolerance": f"<= 1e-6 x max |tau| = {1e-6 * m_scale:.3g} N*m",
-                                       "why": "a massless limb loaded only at its S joint carries no torsion about w"}))
+        for k, axis, why in ((0, "x", "u is the revolute joint's free axis"),
+                             (2, "z", "a massless limb loaded only at its S joint carries no torsion about w")):
+            tau_max = float(np.nanmax(np.abs(mom[..., k])))
+            entries.append(Entry(id=f"fig10.tau_{axis}_zero", paper=0.0, model=tau_max,
+                                 status=Status.REPRODUCED if tau_max <= 1e-6 * m_scale else Status.NOT_REPRODUCED,
+                                 unit="N*m", label=f"max |tau_C1{axis}| over the working plane (paper: zero)",
+                                 evidence={"statement": "Section 4.3: 'the reaction moments about x and z axes are zero'",
+                                           "tolerance": f"<= 1e-6 x max |tau| = {1e-6 * m_scale:.3g} N*m",
+                                           "why": why}))
         mirror = max(v["mirror_xz"] for k, v in symm.items() if k != "three_fold")
         entries.append(Entry(id="fig9.mirror_symmetry", paper=0.0, model=mirror,
                              status=Status.REPRODUCED if mirror <= 1e-6 * f_scale else Status.NOT_REPRODUCED,
