@@ -17,7 +17,7 @@ from pydantic_core import PydanticCustomError
 from .schema_types import (Angle, AngleRange, Axis, Base, ConeAngle, Inertia, Length, LengthRange,
                            NonNegDensity, NonNegLength, NonNegMass, Number, OriginSpec, PosArea,
                            PosLength, PosMass, PosPressure, PosSecondMoment, RawQuantity,
-                           RotStiffness, Stiffness, Vec3Accel, Vec3Angle, Vec3Length)
+                           RotStiffness, Stiffness, Vec3Accel, Vec3Angle, Vec3Length, exactly_one)
 from .schema_clearance import BearingSpec, CompositeSClearance, UClearance
 from .schema_serial import DynamicsSpec, SerialChainSpec
 
@@ -160,11 +160,9 @@ class ElasticSpec(Base):
 
     @model_validator(mode="after")
     def _one_section(self):
-        if (self.section is None) == (self.sections is None):
-            raise PydanticCustomError("sections", "{message}", {
-                "message": "an elastic link needs either section (with elements) or sections "
-                "(one per element)", "expected": "exactly one of section, sections",
-                "got": "both" if self.section is not None else "neither", "hint": ""})
+        exactly_one("sections", self.section is not None, self.sections is not None,
+                    "an elastic link needs either section (with elements) or sections (one per element)",
+                    "exactly one of section, sections")
         if self.sections is not None and not self.sections:
             raise PydanticCustomError("sections", "{message}", {
                 "message": "sections is empty", "expected": "one section name per element",
@@ -185,11 +183,8 @@ class LinkSpec(Base):
 
     @model_validator(mode="after")
     def _one_kind(self):
-        if (self.rigid is None) == (self.elastic is None):
-            raise PydanticCustomError("link_kind", "{message}", {
-                "message": "a link is either rigid or elastic", "expected": "exactly one of "
-                "rigid: {...}, elastic: {...}", "got": "both" if self.rigid else "neither",
-                "hint": ""})
+        exactly_one("link_kind", self.rigid is not None, self.elastic is not None,
+                    "a link is either rigid or elastic", "exactly one of rigid: {...}, elastic: {...}")
         return self
 
 
@@ -338,11 +333,8 @@ class ChainItem(Base):
 
     @model_validator(mode="after")
     def _one(self):
-        if (self.joint is None) == (self.link is None):
-            raise PydanticCustomError("chain_item", "{message}", {
-                "message": "a chain entry is a joint or a link", "expected": "exactly one of "
-                "joint: {...}, link: {...}", "got": "both" if self.joint else "neither",
-                "hint": ""})
+        exactly_one("chain_item", self.joint is not None, self.link is not None,
+                    "a chain entry is a joint or a link", "exactly one of joint: {...}, link: {...}")
         return self
 
 

@@ -17,7 +17,7 @@ from pydantic import AfterValidator, BeforeValidator, Field, model_validator
 from pydantic_core import PydanticCustomError
 
 from .schema_types import (Base, Inertia, NonNegMass, OriginSpec, PosLength, PosPressure, RawQuantity,
-                     Vec3Length, _axis_before, _quantity)
+                     Vec3Length, _axis_before, _quantity, exactly_one)
 from .. import units as U
 
 __all__ = ["SerialChainSpec", "SerialBodySpec", "SerialJointSpec", "ToolSpec", "DynamicsSpec",
@@ -109,11 +109,9 @@ class SerialChainSpec(Base):
     @model_validator(mode="after")
     def _one_source(self):
         inline = self.bodies is not None or self.joints is not None
-        if (self.urdf is None) == (not inline):
-            raise PydanticCustomError("serial_source", "{message}", {
-                "message": "a serial chain is either a urdf file or inline bodies and joints",
-                "expected": "urdf: path, or bodies: [...] and joints: [...]",
-                "got": "both" if inline else "neither", "hint": ""})
+        exactly_one("serial_source", inline, self.urdf is not None,
+                    "a serial chain is either a urdf file or inline bodies and joints",
+                    "urdf: path, or bodies: [...] and joints: [...]")
         if inline and (not self.bodies or not self.joints):
             raise PydanticCustomError("serial_source", "{message}", {
                 "message": "an inline serial chain needs bodies and joints",
@@ -142,11 +140,9 @@ class DampingSpec(Base):
 
     @model_validator(mode="after")
     def _one(self):
-        if (self.rayleigh is None) == (self.modal is None):
-            raise PydanticCustomError("damping", "{message}", {
-                "message": "damping is either rayleigh or modal", "expected": "exactly one of "
-                "rayleigh: {lambda1, lambda2}, modal: {ratios}", "got": "both" if self.rayleigh
-                else "neither", "hint": ""})
+        exactly_one("damping", self.rayleigh is not None, self.modal is not None,
+                    "damping is either rayleigh or modal",
+                    "exactly one of rayleigh: {lambda1, lambda2}, modal: {ratios}")
         return self
 
 

@@ -160,6 +160,14 @@ class Base(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
+def exactly_one(code: str, first: bool, second: bool, message: str, expected: str) -> None:
+    """The validation error ``code`` of a mapping that must give exactly one of two
+    alternatives, given (``first``, ``second``): got "both" or "neither"."""
+    if first == second:
+        raise PydanticCustomError(code, "{message}", {
+            "message": message, "expected": expected, "got": "both" if first else "neither", "hint": ""})
+
+
 class OriginSpec(Base):
     """xyz (m) and URDF rpy (rad) relative to the previous joint's child frame."""
 
