@@ -177,13 +177,10 @@ def _bias(spec, R, C6, C6d, Q, Qd, evs):
     platform rotations, C6, C6d (n, 6) the pose coordinates and rates, Q, Qd (n, n_q) the
     joint values and rates, ``evs`` the samples' closure evaluations (for fixed closing
     joints)."""
-    from ..serial.kinematics import cross, mat_const
+    from ..serial.kinematics import cross, mat_const, mat_vec
 
     def dot(a, b):
         return np.einsum("ni,ni->n", a, b)
-
-    def rot(M, v):
-        return np.einsum("nij,j->ni", M, np.asarray(v, float))
 
     conv = spec.robot.pose_spec.convention
     n = C6.shape[0]
@@ -195,7 +192,7 @@ def _bias(spec, R, C6, C6d, Q, Qd, evs):
         q0 = ls.x_offset - spec.n_dep
         sl = slice(q0, q0 + ls.n_vars)
         _, (R_E, _, _, a_E, wE, al_E) = _limb_recursion(ls, Q[:, sl], Qd[:, sl], np.zeros_like(Q[:, sl]))
-        r = rot(R, ls.p_po)
+        r = mat_vec(R, ls.p_po)
         aA = cross(alP, r) + cross(wP, cross(wP, r))
         r0 = ls.r_offset
         g[:, r0:r0 + 3] = a_E - aA
@@ -203,8 +200,8 @@ def _bias(spec, R, C6, C6d, Q, Qd, evs):
         R_A = mat_const(R, ls.R_po)
         dal = al_E - alP
         if js.type in ("U", "R"):
-            pairs = ([(rot(R_E, js.axis), rot(R_A, js.axis2))] if js.type == "U" else
-                     [(rot(R_E, e), rot(R_A, js.axis)) for e in ls.E_perp])
+            pairs = ([(mat_vec(R_E, js.axis), mat_vec(R_A, js.axis2))] if js.type == "U" else
+                     [(mat_vec(R_E, e), mat_vec(R_A, js.axis)) for e in ls.E_perp])
             for k, (u, w) in enumerate(pairs):
                 wu, ww = cross(wE, u), cross(wP, w)
                 g[:, r0 + 3 + k] = (dot(cross(u, w), dal) + dot(cross(wE, wu), w)
