@@ -15,12 +15,15 @@ the whole solution from it (:mod:`pkm_ked.solvers.sweep.recover`); the same resu
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
 from ..assembly import Assembly, assemble, reduce
-from ..assembly.dofs import move_wrench, rigid_map
+from ..assembly.dofs import rigid_map
+from ..assembly.tables import cross_rows, joint_table, node_layout
 from ..assembly.synthesis import _vector6, check_pose, point3
 from ..errors import SolverError
 from ..tolerances import tolerances as _tol
@@ -83,34 +86,64 @@ def _multipliers(asm: Assembly, u: np.ndarray, F: np.ndarray) -> np.ndarray:
     return lam
 
 
+def _reaction_parts(tab, u: np.ndarray, lam: np.ndarray):
+    """Per joint (nj, 6): the springs' and the rigid directions' parts of the wrench of the
+    parent on the child (spring frames, signs as ``-(k * delta + lambda)``'s terms), that
+    wrench in the spring frames and in the base frame."""
+    spring = np.where(tab.spring, tab.k * tab.deltas(u), 0.0)
+    cons = np.zeros_like(spring)
+    rig = tab.rows >= 0
+    cons[rig] = lam[tab.rows[rig]]
+    local = -(spring + cons)
+    return spring, cons, local, np.einsum("jab,jb->ja", tab.T, local)
+
+
+def _reactions(tab, spring, cons, local, base) -> dict:
+    P, R_t, R_r = tab.p.copy(), tab.R_t.copy(), tab.R_r.copy()
+    spring, cons = -spring, -cons
+    return {key: Reaction(key=key, point=P[j], force=base[j, :3], moment=base[j, 3:], force_local=local[j, :3],
+                          moment_local=local[j, 3:], R_base_joint=R_t[j], spring=spring[j], constraint=cons[j],
+                          R_base_joint_rot=R_r[j])
+            for j, key in enumerate(tab.keys)}
+
+
 def reactions_from(asm: Assembly, u: np.ndarray, lam: np.ndarray) -> dict:
     """Joint key -> :class:`Reaction` for displacements ``u`` and multipliers ``lam``."""
-    out = {}
-    for j in asm.joints:
-        delta = j.G @ u[j.cols]
-        spring = np.where(j.spring_mask, j.stiffness * delta, 0.0)
-        cons = np.zeros(6)
-        rig = j.constraint_rows >= 0
-        cons[rig] = lam[j.constraint_rows[rig]]
-        local = -(spring + cons)
-        base = j.T() @ local
-        out[j.key] = Reaction(key=j.key, point=j.p.copy(), force=base[:3], moment=base[3:],
-                              force_local=local[:3], moment_local=local[3:],
-                              R_base_joint=j.R_base_spring.copy(), spring=-spring, constraint=-cons,
-                              R_base_joint_rot=j.R_base_spring_rot.copy())
-    return out
+    tab = joint_table(asm)
+    return _reactions(tab, *_reaction_parts(tab, u, lam))
 
 
-def _applied_on(body, F: np.ndarray) -> np.ndarray:
-    """The resultant (6,) of the nodal loads of ``body`` about its origin (curvature loads
+def _applied(lay, F: np.ndarray) -> np.ndarray:
+    """The resultant (nb, 6) of every body's nodal loads about its origin (curvature loads
     do no work on rigid motions and are left out)."""
-    x = F[body.dofs].reshape(body.n_nodes, body.node_dofs)
-    f = x[:, :3].sum(axis=0)
-    r = body.nodes - body.origin
-    # sum of r x f over the nodes (np.cross's products, without its overhead on small arrays)
-    rxf = r[:, [1, 2, 0]] * x[:, [2, 0, 1]] - r[:, [2, 0, 1]] * x[:, [1, 2, 0]]
-    m = x[:, 3:6].sum(axis=0) + rxf.sum(axis=0)
-    return np.concatenate([f, m])
+    x = F[lay.dof6]
+    r = lay.nodes - lay.origins[lay.body]
+    f = np.add.reduceat(x[:, :3], lay.start, axis=0)
+    m = np.add.reduceat(x[:, 3:6], lay.start, axis=0) + np.add.reduceat(cross_rows(r, x[:, :3]), lay.start, axis=0)
+    return np.concatenate([f, m], axis=1)
+
+
+def _balance(lay, tab, W: np.ndarray, applied: np.ndarray) -> np.ndarray:
+    """Every body's out-of-balance wrench (nb, 6) about its origin: ``applied`` (nb, 6) plus
+    the joints' wrenches ``W`` (nj, 6) (parent on child, base frame, at the joint centres)
+    on their children less those on their parents."""
+    res = applied.copy()
+    o = lay.origins
+    f = W[:, :3]
+    on_child = W.copy()
+    on_child[:, 3:] += cross_rows(tab.p - o[tab.child], f)
+    has = tab.parent >= 0
+    on_parent = W[has].copy()
+    on_parent[:, 3:] += cross_rows(tab.p[has] - o[tab.parent[has]], f[has])
+    np.add.at(res, tab.child, on_child)
+    np.subtract.at(res, tab.parent[has], on_parent)
+    return res
+
+
+def _residuals(lay, res: np.ndarray) -> dict:
+    O = lay.origins
+    return {key: BodyResidual(key=key, point=O[i], force=res[i, :3], moment=res[i, 3:])
+            for i, key in enumerate(lay.keys)}
 
 
 def body_equilibrium(asm: Assembly, reactions: dict, F: np.ndarray) -> dict:
@@ -121,32 +154,24 @@ def body_equilibrium(asm: Assembly, reactions: dict, F: np.ndarray) -> dict:
     an audit. ``F`` (n,): the applied load vector. Returns body key -> :class:`BodyResidual`
     about the body's origin (the platform: its reference point).
     """
-    res = {b.key: _applied_on(b, F) for b in asm.bodies}
-    for j in asm.joints:
-        r = reactions[j.key]
-        w = r.wrench if isinstance(r, Reaction) else np.asarray(r, dtype=float)
-        res[j.child.key] = res[j.child.key] + move_wrench(w, j.p, j.child.origin)
-        if j.parent is not None:
-            res[j.parent.key] = res[j.parent.key] - move_wrench(w, j.p, j.parent.origin)
-    return {b.key: BodyResidual(key=b.key, point=b.origin.copy(), force=res[b.key][:3],
-                                moment=res[b.key][3:]) for b in asm.bodies}
+    tab, lay = joint_table(asm), node_layout(asm)
+    W = np.array([r.wrench if isinstance(r, Reaction) else np.asarray(r, dtype=float).reshape(6)
+                  for r in (reactions[key] for key in tab.keys)], float).reshape(len(tab.keys), 6)
+    return _residuals(lay, _balance(lay, tab, W, _applied(lay, F)))
 
 
-def _limb_nodes(asm: Assembly, u: np.ndarray) -> dict:
+def _limb_nodes(lay, u: np.ndarray) -> dict:
+    disp = u[lay.dof6]
     out = {}
-    for limb in asm.limbs:
-        labels, pos, disp, curv = [], [], [], []
-        has_curv = any(b.node_dofs == 9 for b in limb.bodies)
-        for b in limb.bodies:
-            x = u[b.dofs].reshape(b.n_nodes, b.node_dofs)
-            labels += [f"{b.key}[{i}]" for i in range(b.n_nodes)]
-            pos.append(b.nodes)
-            disp.append(x[:, :6])
-            curv.append(x[:, 6:9] if b.node_dofs == 9 else np.full((b.n_nodes, 3), np.nan))
-        out[limb.name] = LimbNodes(limb=limb.name, labels=tuple(labels), positions=np.vstack(pos),
-                                   displacements=np.vstack(disp),
-                                   curvatures=np.vstack(curv) if has_curv else None)
+    for name, a, b, labels, curv in lay.limbs:
+        out[name] = LimbNodes(limb=name, labels=labels, positions=lay.nodes[a:b].copy(), displacements=disp[a:b],
+                              curvatures=None if curv is None else np.where(curv >= 0, u[curv], np.nan))
     return out
+
+
+def _norms(v: np.ndarray) -> np.ndarray:
+    """Row norms (n,) of (n, 3) vectors."""
+    return np.sqrt(np.einsum("ij,ij->i", v, v))
 
 
 def solve_load(asm: Assembly, F, system=None) -> StaticResult:
@@ -167,17 +192,22 @@ def static_result(asm, u: np.ndarray, lam: np.ndarray, F: np.ndarray) -> StaticR
     :class:`Assembly` or a :class:`pkm_ked.solvers.sweep.recover.PoseStructure`): reactions,
     every body's equilibrium, nodal displacements. Raises SolverError for a non-finite or
     unbalanced solution."""
-    reactions = reactions_from(asm, u, lam)
-    bodies = body_equilibrium(asm, reactions, F)
-    plat = bodies["platform"]
-    fres = float(np.linalg.norm(plat.force))
-    mres = float(np.linalg.norm(plat.moment))
+    tab, lay = joint_table(asm), node_layout(asm)
+    spring, cons, local, base = _reaction_parts(tab, u, lam)
+    reactions = _reactions(tab, spring, cons, local, base)
+    applied_all = _applied(lay, F)
+    res = _balance(lay, tab, base, applied_all)
+    bodies = _residuals(lay, res)
+    ip = lay.keys.index("platform")
+    fres = math.sqrt(float(res[ip, :3] @ res[ip, :3]))
+    mres = math.sqrt(float(res[ip, 3:] @ res[ip, 3:]))
     eq = max(fres, mres / RESIDUAL_LENGTH_M)
-    applied = _applied_on(asm.platform, F)
-    scale = max([np.linalg.norm(applied[:3]), np.linalg.norm(applied[3:]) / RESIDUAL_LENGTH_M]
-                + [max(np.linalg.norm(r.force), np.linalg.norm(r.moment) / RESIDUAL_LENGTH_M)
-                   for r in reactions.values()] + [float(np.max(np.abs(F), initial=0.0))])
-    worst = max(b.norm for b in bodies.values())
+    applied = applied_all[ip].copy()
+    scale = max(math.sqrt(float(applied[:3] @ applied[:3])),
+                math.sqrt(float(applied[3:] @ applied[3:])) / RESIDUAL_LENGTH_M,
+                float(np.max(np.maximum(_norms(base[:, :3]), _norms(base[:, 3:]) / RESIDUAL_LENGTH_M), initial=0.0)),
+                float(np.max(np.abs(F), initial=0.0)))
+    worst = float(np.max(np.maximum(_norms(res[:, :3]), _norms(res[:, 3:]) / RESIDUAL_LENGTH_M), initial=0.0))
     for x in (u, lam, fres, mres, worst):
         if not np.all(np.isfinite(x)):
             raise SolverError("the static solution is not finite; check the robot's springs and "
@@ -188,7 +218,7 @@ def static_result(asm, u: np.ndarray, lam: np.ndarray, F: np.ndarray) -> StaticR
                           f"{bad.norm:.3g} N against loads of {scale:.3g} N (an ill-conditioned "
                           "stiffness: check for extreme spring or section values)")
     return StaticResult(pose=asm.pose, platform_displacement=u[:6].copy(), reactions=reactions,
-                        nodes=_limb_nodes(asm, u), applied_wrench=applied,
+                        nodes=_limb_nodes(lay, u), applied_wrench=applied,
                         equilibrium_residual=eq, equilibrium_force_residual=fres,
                         equilibrium_moment_residual=mres, body_residuals=bodies, u=u,
                         multipliers=lam, load_scale=float(scale))

@@ -10,7 +10,9 @@ limb's dof in the order of its :class:`pkm_ked.assembly.LimbSubstructure`), the 
 rows limb after limb (a limb's joint rows in joint and direction order, then its zero-twist
 rows) — they are the assembly's u and multipliers, to round-off, without assembling it.
 :class:`PoseStructure` carries what the results need of the assembly (bodies, nodes, joint
-couplings), built from the pose by the assembly's own functions.
+couplings) as stacked arrays (:mod:`pkm_ked.assembly.tables`): what does not depend on the
+pose (dof numbering, springs, constraint rows, which nodes a joint can attach to) is built
+once per robot (:func:`topology`), the frames, nodes and rigid arms per pose.
 """
 
 from __future__ import annotations
@@ -19,77 +21,189 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ...assembly.dofs import Body, rigid_map
-from ...assembly.joints import couple
-from ...assembly.synthesis import _limb_bodies
+from ...assembly.dofs import NODE_TOL_M, rigid_map
+from ...assembly.tables import JointTable, NodeLayout, coupling_maps, layout_index
 from ...errors import SolverError
+from ...kinematics.chain import cached_per_object
+from ...model.robot import ElasticLink, RigidLink
 from ...kinematics.spring_frames import spring_block
 from .batch_limbs import condensed_row
 from .core import _platform_load_mass, check_invariance, limb_condensed_at, make_plan, poses_batch, solve_posed
 
-__all__ = ["PoseStructure", "LimbPart", "pose_structure", "single_pose_plan", "recover_limbs", "static_core"]
-
-
-@dataclass(frozen=True)
-class LimbPart:
-    """A limb's bodies in the assembly's numbering: dof ``first_dof`` .. + ``n_dofs``."""
-
-    name: str
-    first_dof: int
-    n_dofs: int
-    bodies: tuple
+__all__ = ["PoseStructure", "pose_structure", "topology", "single_pose_plan", "recover_limbs", "static_core"]
 
 
 @dataclass(frozen=True)
 class PoseStructure:
-    """The assembly's structure at a pose without its matrices (the fields of
-    :class:`pkm_ked.assembly.Assembly` that the results read): ``platform`` and ``bodies``
-    (platform first), ``joints`` (:class:`pkm_ked.assembly.joints.JointCoupling`, limb by limb,
-    constraint rows numbered as the assembly's), ``limbs`` (:class:`LimbPart`), ``n_dofs``,
-    ``n_rows`` (constraint rows)."""
+    """The assembly's structure at a pose without its matrices (what the results read of
+    :class:`pkm_ked.assembly.Assembly`): ``table`` every joint coupling
+    (:class:`pkm_ked.assembly.tables.JointTable`, limb by limb, constraint rows numbered as the
+    assembly's), ``layout`` every body's nodes (:class:`pkm_ked.assembly.tables.NodeLayout`,
+    platform first), ``n_dofs``, ``n_rows`` (constraint rows)."""
 
     pose: object
     n_dofs: int
     n_rows: int
-    platform: Body
-    bodies: tuple
-    joints: tuple
-    limbs: tuple
+    table: JointTable
+    layout: NodeLayout
 
     @property
     def p_ref(self) -> np.ndarray:
-        return self.platform.nodes[0]
+        return self.layout.nodes[0]
+
+
+@dataclass(frozen=True)
+class _Topology:
+    """The pose-independent part of a :class:`PoseStructure` of one robot (its bodies' dof
+    and nodes, its joints' bodies, springs and constraint rows): per link (limb index, link
+    index, node fractions along the link (n, 1) for an elastic link, None for a rigid one);
+    the joints' candidate nodes for the point maps (:func:`pkm_ked.assembly.dofs.point_map`),
+    one group per joint side (children first, then the parents of the joints that have one)."""
+
+    n_dofs: int
+    n_rows: int
+    links: tuple
+    layout: tuple
+    keys: tuple
+    k: np.ndarray
+    spring: np.ndarray
+    rows: np.ndarray
+    child: np.ndarray
+    parent: np.ndarray
+    node_dof0: np.ndarray
+    pair_node: np.ndarray
+    pair_group: np.ndarray
+    group_start: np.ndarray
+    group_joint: np.ndarray
+    group_elastic: np.ndarray
+
+
+def _topology(robot, limb_rows) -> _Topology:
+    """The :class:`_Topology` of ``robot`` whose limb k has ``limb_rows[k]`` constraint rows."""
+    bodies = [("platform", 0, 1, 6)]
+    kinds = ["platform"]
+    links, limbs = [], []
+    keys, k_all, spring, rows, child, parent = [], [], [], [], [], []
+    dof, row0 = 6, 0
+    for li, (limb, m) in enumerate(zip(robot.limbs, limb_rows)):
+        b0 = len(bodies)
+        for i, link in enumerate(limb.links):
+            if isinstance(link, ElasticLink):
+                n = link.n_elements
+                nd = 9 if link.element == "curvature-18" else 6
+                bodies.append((link.key, dof, n + 1, nd))
+                kinds.append("elastic")
+                links.append((li, i, np.linspace(0.0, 1.0, n + 1)[:, None]))
+                dof += (n + 1) * nd
+            elif isinstance(link, RigidLink):
+                bodies.append((link.key, dof, 1, 6))
+                kinds.append("rigid")
+                links.append((li, i, None))
+                dof += 6
+            else:  # pragma: no cover - the model has only these two
+                raise SolverError(f"link {getattr(link, 'key', link)!r} is neither elastic nor rigid")
+        limbs.append((limb.name, b0, len(limb.links)))
+        last = len(limb.joints) - 1
+        r = row0
+        for k, joint in enumerate(limb.joints):
+            keys.append(joint.key)
+            status = tuple(joint.springs.status)
+            st = np.array([s == "spring" for s in status])
+            spring.append(st)
+            k_all.append(np.where(st, np.asarray(joint.springs.stiffness, dtype=float), 0.0))
+            rj = np.full(6, -1)
+            rig = np.flatnonzero([s == "rigid" for s in status])
+            rj[rig] = r + np.arange(rig.size)
+            r += rig.size
+            rows.append(rj)
+            child.append(0 if k == last else b0 + k)
+            parent.append(-1 if k == 0 else b0 + k - 1)
+        if r - row0 > m:
+            raise SolverError(f"limb {limb.name!r}: {r - row0} rigid joint directions, {m} constraint rows")
+        row0 += m
+    layout = layout_index(bodies, limbs)
+    start = layout[2]
+    stop = np.append(start[1:], layout[0].shape[0])
+    child, parent = np.array(child, int), np.array(parent, int)
+    sides = [(j, b) for j, b in enumerate(child)] + [(j, b) for j, b in enumerate(parent) if b >= 0]
+    pair_node, pair_group, group_start = [], [], []
+    for g, (j, b) in enumerate(sides):
+        group_start.append(len(pair_node))
+        pair_node += list(range(start[b], stop[b]))
+        pair_group += [g] * int(stop[b] - start[b])
+    return _Topology(n_dofs=dof, n_rows=row0, links=tuple(links), layout=layout, keys=tuple(keys),
+                     k=np.array(k_all, float).reshape(-1, 6), spring=np.array(spring, bool).reshape(-1, 6),
+                     rows=np.array(rows, int).reshape(-1, 6), child=child, parent=parent,
+                     node_dof0=layout[0][:, 0].copy(), pair_node=np.array(pair_node, int),
+                     pair_group=np.array(pair_group, int), group_start=np.array(group_start, int),
+                     group_joint=np.array([j for j, _ in sides], int),
+                     group_elastic=np.array([kinds[b] == "elastic" for _, b in sides], bool))
+
+
+#: the robots' :class:`_Topology` per tuple of limb row counts (Robots are immutable)
+_TOPOLOGY: dict = {}
+
+
+def topology(robot, limb_rows) -> _Topology:
+    """The cached :class:`_Topology` of ``robot`` with ``limb_rows`` (a limb's row count is its
+    condensation's; a structure that does not fit raises SolverError, uncached)."""
+    per_robot = cached_per_object(_TOPOLOGY, robot, lambda _: {})
+    key = tuple(int(m) for m in limb_rows)
+    top = per_robot.get(key)
+    if top is None:
+        top = per_robot[key] = _topology(robot, key)
+    return top
 
 
 def pose_structure(robot, pose, limb_rows) -> PoseStructure:
     """The :class:`PoseStructure` of ``robot`` at ``pose``; ``limb_rows[k]``: the constraint
     rows of limb k (its joints' rigid directions first, in joint and direction order, as
-    :func:`pkm_ked.assembly.assemble_limb` numbers them, then its zero-twist rows)."""
-    platform = Body(key="platform", kind="platform", first_dof=0,
-                    nodes=np.asarray(pose.p_base_reference, float)[None, :])
-    dof, row0 = 6, 0
-    bodies, joints, limbs = [platform], [], []
-    for limb, m in zip(robot.limbs, limb_rows):
-        ls = pose.limb(limb.name)
-        lb = _limb_bodies(limb, ls, dof)
-        last = len(limb.joints) - 1
-        r = row0
-        for k, (joint, js) in enumerate(zip(limb.joints, ls.joints)):
-            jc = couple(joint, js, limb.name, k, None if k == 0 else lb[k - 1], platform if k == last else lb[k])
-            rows = np.full(6, -1)
-            rig = np.flatnonzero(jc.rigid_mask)
-            rows[rig] = r + np.arange(rig.size)
-            r += rig.size
-            joints.append(replace(jc, constraint_rows=rows))
-        if r - row0 > m:
-            raise SolverError(f"limb {limb.name!r}: {r - row0} rigid joint directions, {m} constraint rows")
-        n = sum(b.n_dofs for b in lb)
-        limbs.append(LimbPart(limb.name, dof, n, tuple(lb)))
-        bodies += lb
-        dof += n
-        row0 += m
-    return PoseStructure(pose=pose, n_dofs=dof, n_rows=row0, platform=platform, bodies=tuple(bodies),
-                         joints=tuple(joints), limbs=tuple(limbs))
+    :func:`pkm_ked.assembly.assemble_limb` numbers them, then its zero-twist rows). The
+    nodes, couplings and point maps are those of :func:`pkm_ked.assembly.assemble` (a node
+    within :data:`pkm_ked.assembly.dofs.NODE_TOL_M` of an elastic link's joint centre takes
+    it directly, any other point is carried by a rigid arm from the nearest node)."""
+    top = topology(robot, limb_rows)
+    states = [pose.limb(limb.name) for limb in robot.limbs]
+    for limb, ls in zip(robot.limbs, states):
+        if len(ls.links) != len(limb.links) or len(ls.joints) != len(limb.joints):
+            raise SolverError(f"limb {limb.name!r}: the pose has {len(ls.joints)} joints and {len(ls.links)} "
+                              f"links, the robot {len(limb.joints)} and {len(limb.links)}")
+    nodes = [np.asarray(pose.p_base_reference, float)[None, :]]
+    for li, i, s in top.links:
+        lk = states[li].links[i]
+        start = np.asarray(lk.p_base_start, float)
+        if s is None:
+            nodes.append(start[None, :])
+        else:
+            nodes.append(start[None, :] * (1.0 - s) + np.asarray(lk.p_base_end, float)[None, :] * s)
+    nodes = np.concatenate(nodes)
+    joints = [js for ls in states for js in ls.joints]
+    P = np.array([js.p_base for js in joints], float)
+    R_t = np.array([js.R_base_spring for js in joints], float)
+    R_r = np.array([js.R_base_spring_rot for js in joints], float)
+    # point maps: the nearest node of each side's body (the first of equals, as argmin)
+    diff = nodes[top.pair_node] - P[top.group_joint[top.pair_group]]
+    d = np.sqrt(np.add.reduce(diff * diff, axis=1))
+    n_pairs = d.shape[0]
+    dmin = np.minimum.reduceat(d, top.group_start)
+    first = np.minimum.reduceat(np.where(d == dmin[top.pair_group], np.arange(n_pairs), n_pairs), top.group_start)
+    first = np.where(first < n_pairs, first, top.group_start)  # NaN distances: the first node
+    node = top.pair_node[first]
+    arm = P[top.group_joint] - nodes[node]
+    arm[top.group_elastic & (d[first] <= NODE_TOL_M)] = 0.0
+    nj = P.shape[0]
+    has = top.parent >= 0
+    arm_p = np.zeros((nj, 3))
+    arm_p[has] = arm[nj:]
+    T, G = coupling_maps(R_t, R_r, arm[:nj], arm_p, ~has)
+    cols = np.full((nj, 12), top.n_dofs)
+    cols[:, :6] = top.node_dof0[node[:nj], None] + np.arange(6)
+    cols[has, 6:] = top.node_dof0[node[nj:], None] + np.arange(6)
+    table = JointTable(keys=top.keys, p=P, R_t=R_t, R_r=R_r, T=T, G=G, cols=cols, k=top.k, spring=top.spring,
+                       rows=top.rows, child=top.child, parent=top.parent)
+    dof6, body, start, keys, limbs = top.layout
+    layout = NodeLayout(nodes=nodes, dof6=dof6, body=body, start=start, keys=keys, limbs=limbs)
+    return PoseStructure(pose=pose, n_dofs=top.n_dofs, n_rows=top.n_rows, table=table, layout=layout)
 
 
 def single_pose_plan(robot, pose, outputs, n_modes: int = 6):
@@ -151,22 +265,24 @@ def _multipliers(plan, bp, st: PoseStructure, u: np.ndarray, rec) -> np.ndarray:
     pose-invariant H w + E g_L in the limb frame, turned into the joint's spring frames,
     less its springs' part: the definition of :func:`pkm_ked.solvers.static.reactions_from`
     solved for the multipliers); the zero-twist rows keep L_w w + L_g g_L."""
+    tab = st.table
+    spring = np.where(tab.spring, tab.k * tab.deltas(u), 0.0)
     lam = []
-    joints = iter(st.joints)
-    row0 = 0
+    j0 = row0 = 0
     for lp, (w, g_l, _) in zip(plan.limbs, rec):
         c = lp.condensed
         la = c.L_w @ w + c.L_g @ g_l
-        R_L = bp.limbs[lp.index].R_limb[0]
-        R6 = spring_block(R_L, R_L)
-        for j in range(len(c.joint_keys)):
-            jc = next(joints)
-            rig = jc.constraint_rows >= 0
-            if rig.any():
-                local = jc.T().T @ (R6 @ (c.H[j] @ w + c.E[j] @ g_l))
-                spring = np.where(jc.spring_mask, jc.stiffness * (jc.G @ u[jc.cols]), 0.0)
-                la[jc.constraint_rows[rig] - row0] = (-local - spring)[rig]
+        sl = slice(j0, j0 + len(c.joint_keys))
+        rows = tab.rows[sl]
+        rig = rows >= 0
+        if rig.any():
+            R_L = bp.limbs[lp.index].R_limb[0]
+            x = np.einsum("jab,b->ja", c.H, w) + np.einsum("jab,b->ja", c.E, g_l)  # limb frame
+            base = (x.reshape(-1, 2, 3) @ R_L.T).reshape(-1, 6)
+            local = np.einsum("jba,jb->ja", tab.T[sl], base)
+            la[rows[rig] - row0] = (-local - spring[sl])[rig]
         row0 += la.shape[0]
+        j0 = sl.stop
         lam.append(la)
     return np.concatenate([np.zeros(0)] + lam)
 
