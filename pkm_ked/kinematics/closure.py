@@ -26,7 +26,7 @@ import numpy as np
 from ..rotations import cross3, euler_matrix, euler_rate_matrix, hat, left_jacobian_inv, log_so3
 from .chain import LimbFrames, LimbSpec, RobotSpec, chain_end_twists, limb_frames
 
-__all__ = ["Evaluation", "platform_frame", "coords6", "evaluate", "limb_residual"]
+__all__ = ["Evaluation", "platform_frame", "coords6", "evaluate", "limb_residual", "kernel_evaluation"]
 
 
 def coords6(spec: RobotSpec, ind_values: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -129,3 +129,37 @@ def evaluate(spec: RobotSpec, c6: np.ndarray, q_all: np.ndarray, jac: bool = Tru
             Jtw[r3:r1, 3:] = -C
             J6[r3:r1, 3:] = -C @ E
     return Evaluation(F=F, J6=J6, Jtw=Jtw, Jq=Jq, frames=frames, p=p, R=R)
+
+
+def kernel_evaluation(spec: RobotSpec, kf, n: int = 0, J: np.ndarray | None = None,
+                      with_frames: bool = True) -> Evaluation:
+    """The :class:`Evaluation` of pose ``n`` of the compiled kernel's frames ``kf``
+    (:class:`.kernel.KernelFrames`: the limbs' frames, platform frame and residuals, the
+    same quantities as :func:`evaluate`'s to round-off) without re-evaluating the chains;
+    with the kernel's Jacobian ``J`` (n_res, n_x) w.r.t. x also ``Jq`` and the twist and
+    coordinate Jacobians ``Jtw``, ``J6`` (the attachment side, as :func:`evaluate`).
+    ``with_frames`` False leaves ``frames`` empty (the Jacobians alone)."""
+    from .kernel import kernel_spec
+
+    ranges = kernel_spec(spec).joint_range
+    frames = []
+    if with_frames:
+        for a, b in ranges:
+            frames.append(LimbFrames(list(kf.p_parent[n, a:b]), list(kf.p_child[n, a:b]),
+                                     list(kf.R_parent[n, a:b]), list(kf.R_child[n, a:b]), list(kf.R_mid[n, a:b])))
+    p, R = kf.coords[n, :3].copy(), kf.R[n].copy()
+    if J is None:
+        return Evaluation(F=kf.F[n].copy(), J6=None, Jtw=None, Jq=None, frames=frames, p=p, R=R)
+    Jtw = np.zeros((spec.n_res, 6))
+    for ls, (a, b) in zip(spec.limbs, ranges):
+        r0, r3, r1 = ls.r_offset, ls.r_offset + 3, ls.r_offset + ls.n_closure
+        r_arm = R @ ls.p_po
+        Jtw[r0:r3, :3] = -_I3
+        Jtw[r0:r3, 3:] = hat(r_arm)
+        if r1 > r3:  # the chain end's frame: the closing joint's parent frame
+            end = LimbFrames([kf.p_parent[n, b - 1]], [], [kf.R_parent[n, b - 1]], [], [])
+            Jtw[r3:r1, 3:] = -limb_residual(ls, end, p + r_arm, R @ ls.R_po)[1]
+    J6 = np.empty((spec.n_res, 6))
+    J6[:, :3] = Jtw[:, :3]
+    J6[:, 3:] = Jtw[:, 3:] @ euler_rate_matrix(spec.robot.pose_spec.convention, kf.coords[n, 3:])
+    return Evaluation(F=kf.F[n].copy(), J6=J6, Jtw=Jtw, Jq=np.array(J[:, spec.n_dep:]), frames=frames, p=p, R=R)

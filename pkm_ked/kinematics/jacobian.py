@@ -29,8 +29,9 @@ import numpy as np
 from ..model.robot import Robot
 from ..model.pose import Pose
 from ..tolerances import tolerances as _tol
-from .chain import RobotSpec, compile_robot
-from .closure import Evaluation, coords6, evaluate
+from .chain import RobotSpec, cached_per_object, compile_robot
+from . import kernel as _kernel
+from .closure import Evaluation, kernel_evaluation
 from .solve import _x_from_pose
 
 __all__ = ["actuated_joints", "jacobian", "rate_jacobian", "Singularity", "singularity", "is_singular",
@@ -47,10 +48,15 @@ def _rcond(M: np.ndarray) -> float:
     return float(s[k - 1] / s[0]) if M.shape[0] >= M.shape[1] else 0.0
 
 
-def _at(spec: RobotSpec, pose: Pose) -> tuple[np.ndarray, Evaluation]:
+def _at(spec: RobotSpec, pose: Pose, with_frames: bool = True) -> tuple[np.ndarray, Evaluation]:
+    """x (n_x,) of ``pose`` and the closure's :class:`.closure.Evaluation` there, Jacobians
+    included, by the compiled kernel (:func:`.closure.kernel_evaluation`; ``with_frames``
+    False: without the limbs' frames)."""
     ind = np.array([pose.coords[spec.names[i]] for i in spec.ind_index])
     x = _x_from_pose(spec, pose)
-    return x, evaluate(spec, coords6(spec, ind, x), x[spec.n_dep:], jac=True)
+    ks = _kernel.kernel_spec(spec)
+    J = _kernel.residuals(ks, ind[None], x[None], jac=True)[1][0]
+    return x, kernel_evaluation(spec, _kernel.frames(ks, ind[None], x[None]), 0, J, with_frames)
 
 
 def _actuated_columns(spec: RobotSpec) -> tuple[list[int], list[str]]:
@@ -120,19 +126,54 @@ class Singularity:
                 f"(limb {self.limb_inverse}); singular below {self.threshold:.3g}")
 
 
+def _rconds(mats: list) -> list:
+    """:func:`_rcond` of each matrix, those of one shape in one batched SVD (the same
+    LAPACK routine per matrix: the same values)."""
+    out = [1.0] * len(mats)
+    by_shape: dict = {}
+    for i, M in enumerate(mats):
+        by_shape.setdefault(M.shape, []).append(i)
+    for shape, idx in by_shape.items():
+        if 0 in shape:
+            continue
+        s = np.linalg.svd(np.stack([mats[i] for i in idx]), compute_uv=False)
+        k = min(shape)
+        for i, row in zip(idx, s):
+            out[i] = 0.0 if row[0] == 0.0 else (float(row[k - 1] / row[0]) if shape[0] >= shape[1] else 0.0)
+    return out
+
+
+def _blocks(spec: RobotSpec):
+    """The passive joint variables' columns of Jq and each limb's (rows, columns) block."""
+    act = set(_actuated_columns(spec)[0])
+    passive = [c for c in range(spec.n_x - spec.n_dep) if c not in act]
+    blocks = []
+    for ls in spec.limbs:
+        q0 = ls.x_offset - spec.n_dep
+        blocks.append((slice(ls.r_offset, ls.r_offset + ls.n_closure), slice(q0, q0 + ls.n_vars)))
+    return passive, blocks
+
+
+_BLOCKS: dict = {}
+
+
+def _measures(spec: RobotSpec, ev: Evaluation) -> tuple[float, float, str | None]:
+    """(forward rcond, worst inverse rcond, its limb) of the evaluation ``ev``."""
+    passive, blocks = cached_per_object(_BLOCKS, spec, _blocks)
+    mats = [np.hstack([ev.Jtw, ev.Jq[:, passive]])] + [ev.Jq[rows, cols] for rows, cols in blocks]
+    r = _rconds(mats)
+    worst, worst_limb = 1.0, None
+    for ls, ri in zip(spec.limbs, r[1:]):
+        if ri < worst:
+            worst, worst_limb = ri, ls.name
+    return r[0], worst, worst_limb
+
+
 def singularity(robot: Robot, pose: Pose, rcond: float | None = None) -> Singularity:
     """The :class:`Singularity` measures at ``pose`` (see the module doc)."""
     spec = compile_robot(robot)
-    _, ev = _at(spec, pose)
-    act = set(_actuated_columns(spec)[0])
-    passive = [c for c in range(spec.n_x - spec.n_dep) if c not in act]
-    r_fwd = _rcond(np.hstack([ev.Jtw, ev.Jq[:, passive]]))
-    worst, worst_limb = 1.0, None
-    for ls in spec.limbs:
-        q0 = ls.x_offset - spec.n_dep
-        r = _rcond(ev.Jq[ls.r_offset:ls.r_offset + ls.n_closure, q0:q0 + ls.n_vars])
-        if r < worst:
-            worst, worst_limb = r, ls.name
+    _, ev = _at(spec, pose, with_frames=False)
+    r_fwd, worst, worst_limb = _measures(spec, ev)
     return Singularity(rcond_forward=r_fwd, rcond_inverse=worst, limb_inverse=worst_limb,
                        rcond_parameterization=_rcond(ev.Jx(spec)),
                        threshold=_tol.singular_rcond if rcond is None else rcond)
@@ -150,10 +191,14 @@ def warn_near_singular(robot: Robot, pose: Pose) -> Singularity | None:
     equilibrium residual does not make them right). Returns the measures when it warns."""
     if not getattr(pose, "robot_fingerprint", ""):
         return None  # a pose built by hand carries no closure state to measure
-    s = singularity(robot, pose)
-    worst = min(s.rcond_forward, s.rcond_inverse)
+    spec = compile_robot(robot)
+    _, ev = _at(spec, pose, with_frames=False)
+    r_fwd, r_inv, limb_inv = _measures(spec, ev)
+    worst = min(r_fwd, r_inv)
     if worst >= _tol.near_singular_rcond:
-        return None
+        return None  # the parameterization's rcond is computed only for a warning
+    s = Singularity(rcond_forward=r_fwd, rcond_inverse=r_inv, limb_inverse=limb_inv,
+                    rcond_parameterization=_rcond(ev.Jx(spec)), threshold=_tol.singular_rcond)
     import warnings
 
     from ..errors import PkmKedWarning

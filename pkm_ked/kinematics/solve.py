@@ -93,10 +93,17 @@ def _x_from_pose(spec: RobotSpec, pose: Pose) -> np.ndarray:
     for k, i in enumerate(spec.dep_index):
         x[k] = pose.coords[spec.names[i]]
     for ls in spec.limbs:
-        for js in ls.joints:
+        try:
+            states = pose.limb(ls.name).joints
+        except KeyError:
+            states = ()
+        for k, js in enumerate(ls.joints):
             if js.n_vars:
                 o = ls.x_offset + js.offset
-                x[o:o + js.n_vars] = pose.joint(js.joint.key).q
+                # the pose's limbs list their joints in the robot's order; a pose made
+                # otherwise is searched by key
+                st = states[k] if k < len(states) and states[k].key == js.joint.key else pose.joint(js.joint.key)
+                x[o:o + js.n_vars] = st.q
     return x
 
 
