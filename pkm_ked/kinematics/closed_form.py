@@ -29,7 +29,7 @@ import numpy as np
 
 from ..errors import KinematicsError
 from ..rotations import rot_axis, signed_angle
-from .chain import LimbSpec
+from .chain import LimbSpec, cached_per_object
 
 __all__ = ["LimbIK", "LimbUnreachable", "limb_pattern", "closed_form_ik"]
 
@@ -95,13 +95,15 @@ def _unreachable(ls: LimbSpec, msg: str, constraint: str, hint: str) -> LimbUnre
     return LimbUnreachable(msg, limb=ls.name, constraint=constraint, hint=hint)
 
 
-def _stroke_roots(b: float, c: float, ls: LimbSpec, what: str, constraint: str, hint: str):
-    """Real roots of q^2 - 2 b q + c = 0 as (minus root, plus root); raises if none."""
+def _stroke_roots(b: float, c: float, ls: LimbSpec, what: str, constraint, hint: str):
+    """Real roots of q^2 - 2 b q + c = 0 as (minus root, plus root); raises if none
+    (``constraint``: the error's text, or a function making it)."""
     disc = b * b - c
     if disc < 0.0:
         tol = 1e-12 * max(1.0, abs(c), b * b)
         if disc < -tol:
-            raise _unreachable(ls, f"{what} has no real solution", constraint, hint)
+            raise _unreachable(ls, f"{what} has no real solution", constraint() if callable(constraint) else constraint,
+                               hint)
         disc = 0.0
     s = np.sqrt(disc)
     return b - s, b + s
@@ -117,25 +119,39 @@ def _harmonic_roots(A: float, B: float, C: float, ls: LimbSpec, msg: str, constr
     return float(np.arctan2(B, A)), float(np.arccos(np.clip(C / rho, -1.0, 1.0)))
 
 
-def _prs(ls: LimbSpec, p_A: np.ndarray) -> LimbIK:
+def _prs_constants(ls: LimbSpec):
+    """The pose-independent part of :func:`_prs` for limb ``ls``: the rail's frame R_P, its
+    direction n, the R centre at zero stroke C0, the R joint frame R_R (base frame), the
+    rod length l, the joints' initial values."""
     jP, jR, jS = ls.joints
     R_P = ls.R_mount @ jP.R_origin
     p_P = ls.p_mount + ls.R_mount @ jP.p_origin
     n = R_P @ jP.axis
     C0 = p_P + R_P @ jR.p_origin
     R_R = R_P @ jR.R_origin
-    l = float(np.linalg.norm(jS.p_origin))
+    return n, C0, R_R.T.copy(), float(np.linalg.norm(jS.p_origin)), _initial(jP, 1), _initial(jR, 1)
+
+
+_PRS: dict = {}
+
+
+def _prs(ls: LimbSpec, p_A: np.ndarray) -> LimbIK:
+    jP, jR, jS = ls.joints
+    n, C0, R_Rt, l, init_P, init_R = cached_per_object(_PRS, ls, _prs_constants)
     D = p_A - C0
     nD = float(n @ D)
-    dist = float(np.linalg.norm(D - nD * n))
+
+    def constraint():
+        dist = float(np.linalg.norm(D - nD * n))
+        return (f"|C_iB_i| = l has no real solution: distance of B_i from the guideway {dist:.6g} m > "
+                f"l = {l:.6g} m")
+
     roots = _stroke_roots(
-        nD, float(D @ D) - l * l, ls, "|C_iB_i| = l",
-        f"|C_iB_i| = l has no real solution: distance of B_i from the guideway {dist:.6g} m > l = {l:.6g} m",
+        nD, float(D @ D) - l * l, ls, "|C_iB_i| = l", constraint,
         "the S centre is too far from the guideway line: reduce the tilt, or bring the pose back into the workspace")
-    init_P, init_R = _initial(jP, 1), _initial(jR, 1)
     side = _pick(roots, None if init_P is None else init_P[0])
     d = roots[side]
-    v = R_R.T @ (p_A - (C0 + d * n))
+    v = R_Rt @ (p_A - (C0 + d * n))
     theta = signed_angle(jR.axis, jS.p_origin, v)
     theta = _near_angle(theta, None if init_R is None else init_R[0])
     q = np.zeros(ls.n_vars)

@@ -26,11 +26,12 @@ from scipy.optimize import least_squares
 from ..errors import KinematicsError, ModelError
 from ..model.robot import Robot
 from ..model.pose import Pose
+from ..rotations import euler_matrix
 from ..tolerances import tolerances as _tol
 from .chain import LimbSpec, RobotSpec, compile_robot
 from .closed_form import LimbUnreachable, closed_form_ik, limb_pattern
 from . import kernel as _kernel
-from .closure import Evaluation, coords6, evaluate, platform_frame
+from .closure import Evaluation, coords6, evaluate, kernel_evaluation, platform_frame
 from .state import limb_state
 
 __all__ = ["solve_pose", "solve_poses", "ACCEPT_FACTOR"]
@@ -113,7 +114,8 @@ def initial_x(spec: RobotSpec, ind: np.ndarray, values: dict, initial: Pose | No
         return _x_from_pose(spec, initial)
     x = np.zeros(spec.n_x)
     x[:spec.n_dep] = _kernel.dependent_guess(_kernel.kernel_spec(spec), ind[None])[0]
-    p, R, _ = platform_frame(spec, coords6(spec, ind, x))
+    c6 = coords6(spec, ind, x)
+    p, R = c6[:3], euler_matrix(spec.robot.pose_spec.convention, c6[3:])  # as platform_frame's
     for ls in spec.limbs:
         p_A, R_A = p + R @ ls.p_po, R @ ls.R_po
         try:
@@ -183,11 +185,11 @@ def _solve_kernel(spec: RobotSpec, ind: np.ndarray, x0: np.ndarray) -> tuple[np.
     """Newton from x0 by the compiled loop-closure kernel (:mod:`.kernel`, the sweeps' own),
     to :func:`_polish`'s tolerance: (x, ev), or None where it does not converge (then the
     least-squares path decides)."""
-    x, converged, _, _ = _kernel.newton(_kernel.kernel_spec(spec), ind[None], x0[None])
+    x, converged, _, _, kf = _kernel.newton(_kernel.kernel_spec(spec), ind[None], x0[None], with_frames=True)
     if not converged[0]:
         return None
-    x = x[0]
-    return x, evaluate(spec, coords6(spec, ind, x), x[spec.n_dep:], jac=False)
+    # the frames and residuals at the converged x, as the kernel evaluated them
+    return x[0], kernel_evaluation(spec, kf)
 
 
 def _closed(ev: Evaluation) -> bool:

@@ -25,6 +25,8 @@ the first R joint, else of the first joint (:func:`.spring_frames.limb_frame_ind
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..errors import KinematicsError, ModelError
@@ -42,22 +44,32 @@ __all__ = ["limb_state", "element_frame", "closing_q", "PARALLEL_SIN"]
 PARALLEL_SIN = 1e-6
 
 
+_X = np.array([1.0, 0.0, 0.0])
+
+
+def _norm(v: np.ndarray) -> float:
+    """|v| of a 3-vector (np.linalg.norm's value: the square root of v . v)."""
+    return math.sqrt(float(v @ v))
+
+
 def element_frame(p_start: np.ndarray, p_end: np.ndarray, R_child_start: np.ndarray,
                   y_axis: np.ndarray | None = None) -> np.ndarray:
     """Element frame (3, 3) (columns x, y, z; base frame) of a straight beam from ``p_start``
     to ``p_end`` whose start joint's child frame is ``R_child_start``."""
     x = p_end - p_start
-    L = float(np.linalg.norm(x))
+    L = _norm(x)
     if L < 1e-12:
         return R_child_start.copy()
     x = x / L
-    ref = R_child_start @ (np.asarray(y_axis, float) if y_axis is not None else np.array([1.0, 0.0, 0.0]))
-    ref = ref / np.linalg.norm(ref)
-    if np.linalg.norm(cross3(ref, x)) < PARALLEL_SIN:
+    ref = R_child_start @ (np.asarray(y_axis, float) if y_axis is not None else _X)
+    ref = ref / _norm(ref)
+    if _norm(cross3(ref, x)) < PARALLEL_SIN:
         ref = R_child_start[:, 1]
     y = ref - (ref @ x) * x
-    y /= np.linalg.norm(y)
-    return np.column_stack([x, y, cross3(x, y)])
+    y /= _norm(y)
+    R = np.empty((3, 3))
+    R[:, 0], R[:, 1], R[:, 2] = x, y, cross3(x, y)
+    return R
 
 
 def closing_q(js: JointSpec, R_parent: np.ndarray, R_child: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

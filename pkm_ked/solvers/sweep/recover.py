@@ -21,14 +21,16 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ...assembly.dofs import NODE_TOL_M, rigid_map
+from ...assembly.dofs import NODE_TOL_M
+from ...assembly.synthesis import check_pose
 from ...assembly.tables import JointTable, NodeLayout, coupling_maps, layout_index
 from ...errors import SolverError
-from ...kinematics.chain import cached_per_object
+from ...kinematics.chain import cached_per_object, compile_robot
 from ...model.robot import ElasticLink, RigidLink
-from ...kinematics.spring_frames import spring_block
+from ...rotations import cross3, hat
+from .batch_kinematics import BatchLimb, BatchPoses
 from .batch_limbs import condensed_row
-from .core import _platform_load_mass, check_invariance, limb_condensed_at, make_plan, poses_batch, solve_posed
+from .core import check_invariance, limb_condensed_at, make_plan, poses_batch, solve_posed
 
 __all__ = ["PoseStructure", "pose_structure", "topology", "single_pose_plan", "recover_limbs", "static_core"]
 
@@ -155,32 +157,87 @@ def topology(robot, limb_rows) -> _Topology:
     return top
 
 
-def pose_structure(robot, pose, limb_rows) -> PoseStructure:
+@dataclass(frozen=True)
+class _Frames:
+    """A pose's joint and link states gathered once, limb after limb: joint centres ``P``
+    (nj, 3), frames ``R_parent``, ``R_child``, ``R_t`` (translational springs), ``R_r``
+    (rotational springs) (nj, 3, 3); links' ``start``, ``end`` (nl, 3), ``R_link`` (nl, 3, 3);
+    ``R_limb`` (n_limbs, 3, 3); ``joint_range``, ``link_range`` per limb [start, stop)."""
+
+    P: np.ndarray
+    R_parent: np.ndarray
+    R_child: np.ndarray
+    R_t: np.ndarray
+    R_r: np.ndarray
+    start: np.ndarray
+    end: np.ndarray
+    R_link: np.ndarray
+    R_limb: np.ndarray
+    joint_range: tuple
+    link_range: tuple
+
+
+def _gather(robot, pose) -> _Frames:
+    """The :class:`_Frames` of ``pose`` (SolverError where a limb's state does not have the
+    robot's joints and links)."""
+    states = [pose.limb(limb.name) for limb in robot.limbs]
+    joints, links, jr, lr = [], [], [], []
+    for limb, ls in zip(robot.limbs, states):
+        if len(ls.links) != len(limb.links) or len(ls.joints) != len(limb.joints):
+            raise SolverError(f"limb {limb.name!r}: the pose has {len(ls.joints)} joints and {len(ls.links)} "
+                              f"links, the robot {len(limb.joints)} and {len(limb.links)}")
+        jr.append((len(joints), len(joints) + len(ls.joints)))
+        lr.append((len(links), len(links) + len(ls.links)))
+        joints += ls.joints
+        links += ls.links
+    nj, nl = len(joints), len(links)
+    arr = lambda items, f, shape: np.array([f(x) for x in items], float).reshape(shape)  # noqa: E731
+    return _Frames(P=arr(joints, lambda j: j.p_base, (nj, 3)), R_parent=arr(joints, lambda j: j.R_base_parent, (nj, 3, 3)),
+                   R_child=arr(joints, lambda j: j.R_base_child, (nj, 3, 3)),
+                   R_t=arr(joints, lambda j: j.R_base_spring, (nj, 3, 3)),
+                   R_r=arr(joints, lambda j: j.R_base_spring_rot, (nj, 3, 3)),
+                   start=arr(links, lambda k: k.p_base_start, (nl, 3)), end=arr(links, lambda k: k.p_base_end, (nl, 3)),
+                   R_link=arr(links, lambda k: k.R_base_link, (nl, 3, 3)),
+                   R_limb=arr(states, lambda s: s.R_base_limb, (len(states), 3, 3)), joint_range=tuple(jr),
+                   link_range=tuple(lr))
+
+
+def _batch_of(robot, pose, fr: _Frames) -> BatchPoses:
+    """The :class:`.batch_kinematics.BatchPoses` of the single ``pose`` (the frames the core
+    takes, as :func:`.core.poses_batch` gives them) from its gathered frames ``fr``."""
+    ps = robot.pose_spec
+    limbs = []
+    for li, (limb, (a, b), (c, d)) in enumerate(zip(robot.limbs, fr.joint_range, fr.link_range)):
+        p_child, R_t = fr.P[None, a:b], fr.R_t[None, a:b]
+        limbs.append(BatchLimb(name=limb.name, p_parent=np.full_like(p_child, np.nan), p_child=p_child,
+                               R_parent=fr.R_parent[None, a:b], R_child=fr.R_child[None, a:b],
+                               R_mid=np.full_like(R_t, np.nan), R_spring=R_t, R_spring_rot=fr.R_r[None, a:b],
+                               q=np.zeros((1, 0)), link_start=fr.start[None, c:d], link_end=fr.end[None, c:d],
+                               R_link=fr.R_link[None, c:d], R_limb=fr.R_limb[None, li]))
+    f = lambda v: np.array(v, float)[None]  # noqa: E731
+    return BatchPoses(spec=compile_robot(robot), ind=f([pose.coords[c.name] for c in ps.independent]),
+                      coords=f([pose.coords[n] for n in ps.names]), x=np.zeros((1, 0)),
+                      p_platform=f(pose.p_base_platform), R_platform=f(pose.R_base_platform),
+                      p_ref=f(pose.p_base_reference), reached=np.ones(1, bool),
+                      residual=np.array([pose.closure_residual], float), rcond=np.ones(1), limbs=limbs, messages={})
+
+
+def pose_structure(robot, pose, limb_rows, frames: _Frames | None = None) -> PoseStructure:
     """The :class:`PoseStructure` of ``robot`` at ``pose``; ``limb_rows[k]``: the constraint
     rows of limb k (its joints' rigid directions first, in joint and direction order, as
     :func:`pkm_ked.assembly.assemble_limb` numbers them, then its zero-twist rows). The
     nodes, couplings and point maps are those of :func:`pkm_ked.assembly.assemble` (a node
     within :data:`pkm_ked.assembly.dofs.NODE_TOL_M` of an elastic link's joint centre takes
-    it directly, any other point is carried by a rigid arm from the nearest node)."""
+    it directly, any other point is carried by a rigid arm from the nearest node). ``frames``:
+    the pose's :class:`_Frames`, if gathered already."""
     top = topology(robot, limb_rows)
-    states = [pose.limb(limb.name) for limb in robot.limbs]
-    for limb, ls in zip(robot.limbs, states):
-        if len(ls.links) != len(limb.links) or len(ls.joints) != len(limb.joints):
-            raise SolverError(f"limb {limb.name!r}: the pose has {len(ls.joints)} joints and {len(ls.links)} "
-                              f"links, the robot {len(limb.joints)} and {len(limb.links)}")
+    fr = _gather(robot, pose) if frames is None else frames
     nodes = [np.asarray(pose.p_base_reference, float)[None, :]]
-    for li, i, s in top.links:
-        lk = states[li].links[i]
-        start = np.asarray(lk.p_base_start, float)
-        if s is None:
-            nodes.append(start[None, :])
-        else:
-            nodes.append(start[None, :] * (1.0 - s) + np.asarray(lk.p_base_end, float)[None, :] * s)
+    for n, (_, _, s) in enumerate(top.links):
+        start = fr.start[n]
+        nodes.append(start[None, :] if s is None else start[None, :] * (1.0 - s) + fr.end[n][None, :] * s)
     nodes = np.concatenate(nodes)
-    joints = [js for ls in states for js in ls.joints]
-    P = np.array([js.p_base for js in joints], float)
-    R_t = np.array([js.R_base_spring for js in joints], float)
-    R_r = np.array([js.R_base_spring_rot for js in joints], float)
+    P, R_t, R_r = fr.P, fr.R_t, fr.R_r
     # point maps: the nearest node of each side's body (the first of equals, as argmin)
     diff = nodes[top.pair_node] - P[top.group_joint[top.pair_group]]
     d = np.sqrt(np.add.reduce(diff * diff, axis=1))
@@ -206,17 +263,18 @@ def pose_structure(robot, pose, limb_rows) -> PoseStructure:
     return PoseStructure(pose=pose, n_dofs=top.n_dofs, n_rows=top.n_rows, table=table, layout=layout)
 
 
-def single_pose_plan(robot, pose, outputs, n_modes: int = 6):
+def single_pose_plan(robot, pose, outputs, n_modes: int = 6, bp: BatchPoses | None = None):
     """The core's plan and :class:`.batch_kinematics.BatchPoses` for one solved ``pose``, every
     limb's condensation at the pose with its recovery pieces (a limb that is not
     pose-invariant condensed at this pose, so that the plan treats it as a batch of one).
-    None when a limb cannot be condensed on its own (the caller assembles the whole robot)."""
+    None when a limb cannot be condensed on its own (the caller assembles the whole robot).
+    ``bp``: the pose's BatchPoses, if made already."""
     from .batch_recondense import recondense_batch
 
     modes = "frequencies" in outputs
     plan = make_plan(robot, outputs, n_modes, recovery=True)
     plan.check_limits = False
-    bp = poses_batch(robot, [pose])
+    bp = poses_batch(robot, [pose]) if bp is None else bp
     check_invariance(plan, bp)
     for j, lp in enumerate(plan.limbs):
         if lp.invariant:
@@ -246,15 +304,31 @@ def recover_limbs(plan, bp, u_ref: np.ndarray, g: np.ndarray):
     (base frame) under gravity ``g`` (3,) (m/s^2, base frame). Returns per limb the interface
     displacement w (6,) and gravity g_L (3,) (limb frame) and its dof u_s (n_s,) (base frame)."""
     out = []
+    p_ref = bp.p_ref[0]
+    u_t, u_r = u_ref[:3], u_ref[3:]
     for lp in plan.limbs:
         c = lp.condensed
         bl = bp.limbs[lp.index]
         R_L = bl.R_limb[0]
-        # the interface of :mod:`.batch_limbs`: w = blockdiag(R_L, R_L)^T rigid_map(B, p_ref) u_ref
-        w = spring_block(R_L, R_L).T @ (rigid_map(bl.p_child[0, -1], bp.p_ref[0]) @ u_ref)
-        g_l = R_L.T @ g
+        # the interface of :mod:`.batch_limbs`: w = blockdiag(R_L, R_L)^T rigid_map(B, p_ref) u_ref,
+        # block by block: rigid_map(B, p_ref) u_ref = (u_t - hat(B - p_ref) u_r, u_r)
+        w = np.concatenate([(u_t - hat(bl.p_child[0, -1] - p_ref) @ u_r) @ R_L, u_r @ R_L])
+        g_l = g @ R_L
         out.append((w, g_l, _to_base(R_L, c.X_w @ w + c.X_g @ g_l)))
     return out
+
+
+def _platform_weight(robot, bp, g: np.ndarray) -> np.ndarray:
+    """The weight wrench (6,) of the platform and its payloads about the reference point of
+    pose 0 of ``bp`` (as the force half of :func:`.core._platform_load_mass`)."""
+    R, o, p_ref = bp.R_platform[0], bp.p_platform[0], bp.p_ref[0]
+    F = np.zeros(6)
+    for part in [robot.platform] + list(robot.payloads):
+        r = o + R @ np.asarray(part.center_of_mass, float) - p_ref
+        f = part.mass * g
+        F[:3] += f
+        F[3:] += cross3(r, f)
+    return F
 
 
 def _multipliers(plan, bp, st: PoseStructure, u: np.ndarray, rec) -> np.ndarray:
@@ -292,7 +366,9 @@ def static_core(robot, pose, g: np.ndarray, platform_load: np.ndarray | None):
     ``platform_load`` (6,) an external wrench on the platform about its reference point (or
     None). Returns ``(structure, u, multipliers, F)`` in the assembly's order, or None where
     the core refuses (a limb it cannot condense, a stiffness it finds singular)."""
-    got = single_pose_plan(robot, pose, ("displacement", "stiffness"))
+    check_pose(robot, pose)
+    fr = _gather(robot, pose)
+    got = single_pose_plan(robot, pose, ("displacement", "stiffness"), bp=_batch_of(robot, pose, fr))
     if got is None:
         return None
     plan, bp = got
@@ -301,12 +377,12 @@ def static_core(robot, pose, g: np.ndarray, platform_load: np.ndarray | None):
     if out["status"][0] != 0:
         return None
     u_ref = out["displacement"][0]
-    F_p = _platform_load_mass(robot, bp, plan.gravity)[0][0]
+    F_p = _platform_weight(robot, bp, plan.gravity)
     if platform_load is not None:
         u_ref = u_ref + np.linalg.solve(out["stiffness"][0], platform_load)
         F_p = F_p + platform_load
     rec = recover_limbs(plan, bp, u_ref, plan.gravity)
-    st = pose_structure(robot, pose, [lp.condensed.L_w.shape[0] for lp in plan.limbs])
+    st = pose_structure(robot, pose, [lp.condensed.L_w.shape[0] for lp in plan.limbs], fr)
     u = np.concatenate([u_ref] + [x for _, _, x in rec])
     if u.size != st.n_dofs:
         raise SolverError(f"the recovered solution has {u.size} dof, the structure {st.n_dofs}")
