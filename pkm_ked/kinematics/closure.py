@@ -62,6 +62,9 @@ class Evaluation:
     frames: list
     p: np.ndarray
     R: np.ndarray
+    #: the compiled kernel's frames stacked over the joints (limb after limb): (p_parent,
+    #: p_child, R_parent, R_child, R_mid), None when evaluated here
+    stacked: tuple | None = None
 
     def Jx(self, spec: RobotSpec) -> np.ndarray:
         """Jacobian w.r.t. the unknown vector x = [dependent coordinates, joint variables]."""
@@ -148,8 +151,9 @@ def kernel_evaluation(spec: RobotSpec, kf, n: int = 0, J: np.ndarray | None = No
             frames.append(LimbFrames(list(kf.p_parent[n, a:b]), list(kf.p_child[n, a:b]),
                                      list(kf.R_parent[n, a:b]), list(kf.R_child[n, a:b]), list(kf.R_mid[n, a:b])))
     p, R = kf.coords[n, :3].copy(), kf.R[n].copy()
+    stacked = (kf.p_parent[n], kf.p_child[n], kf.R_parent[n], kf.R_child[n], kf.R_mid[n])
     if J is None:
-        return Evaluation(F=kf.F[n].copy(), J6=None, Jtw=None, Jq=None, frames=frames, p=p, R=R)
+        return Evaluation(F=kf.F[n].copy(), J6=None, Jtw=None, Jq=None, frames=frames, p=p, R=R, stacked=stacked)
     Jtw = np.zeros((spec.n_res, 6))
     for ls, (a, b) in zip(spec.limbs, ranges):
         r0, r3, r1 = ls.r_offset, ls.r_offset + 3, ls.r_offset + ls.n_closure
@@ -162,4 +166,5 @@ def kernel_evaluation(spec: RobotSpec, kf, n: int = 0, J: np.ndarray | None = No
     J6 = np.empty((spec.n_res, 6))
     J6[:, :3] = Jtw[:, :3]
     J6[:, 3:] = Jtw[:, 3:] @ euler_rate_matrix(spec.robot.pose_spec.convention, kf.coords[n, 3:])
-    return Evaluation(F=kf.F[n].copy(), J6=J6, Jtw=Jtw, Jq=np.array(J[:, spec.n_dep:]), frames=frames, p=p, R=R)
+    return Evaluation(F=kf.F[n].copy(), J6=J6, Jtw=Jtw, Jq=np.array(J[:, spec.n_dep:]), frames=frames, p=p, R=R,
+                      stacked=stacked)

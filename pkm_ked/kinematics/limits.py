@@ -144,8 +144,58 @@ def joint_limit_violations(robot, pose) -> list[LimitViolation]:
     return out
 
 
+#: the cone test's margin in the quick check below: its cosine and arccos may differ from the
+#: batched check's in the last bits
+_CONE_MARGIN = 1e-12
+
+
+def _limited(robot) -> tuple:
+    """The joints with limits, as (limb index, joint index, joint)."""
+    return tuple((li, ji, j) for li, limb in enumerate(robot.limbs) for ji, j in enumerate(limb.joints)
+                 if j.limits or j.cone is not None)
+
+
+_LIMITED: dict = {}
+
+
+def _clearly_inside(robot, pose) -> bool:
+    """True when every joint of ``pose`` is inside its limits by the tests of :func:`_checks`
+    on scalars (the same arithmetic for strokes and angles; cone angles with a margin):
+    False means "maybe outside", for :func:`joint_limit_violations` to decide."""
+    from .chain import cached_per_object
+
+    two_pi = 2.0 * np.pi
+    for li, ji, joint in cached_per_object(_LIMITED, robot, _limited):
+        js = pose.limbs[li].joints[ji] if li < len(pose.limbs) and ji < len(pose.limbs[li].joints) else None
+        if js is None or js.key != joint.key or pose.limbs[li].name != robot.limbs[li].name:
+            return False
+        q = np.asarray(js.q, float).reshape(-1).tolist()
+        if len(q) < len(joint.limits):
+            return False
+        for k, (lo, hi) in enumerate(joint.limits):
+            v = q[k]
+            eps = _EPS * max(1.0, abs(lo), abs(hi))
+            if joint.type == "P":
+                if not (v >= lo - eps and v <= hi + eps):
+                    return False
+            elif hi - lo < two_pi:
+                shifted = lo + (v - lo) % two_pi
+                if not (shifted <= hi + eps or shifted >= lo + two_pi - eps):
+                    return False
+        if joint.cone is not None:
+            if joint.type == "U":
+                c = math.cos(q[0]) * math.cos(q[1])
+            else:
+                c = float(np.asarray(js.R_base_parent)[:, 2] @ np.asarray(js.R_base_child)[:, 2])
+            if not math.acos(min(1.0, max(-1.0, c))) <= joint.cone + _EPS - _CONE_MARGIN:
+                return False
+    return True
+
+
 def check_joint_limits(robot, pose) -> None:
     """Raise KinematicsError (limb, joint, value, limit) if ``pose`` violates a joint limit."""
+    if _clearly_inside(robot, pose):
+        return
     bad = joint_limit_violations(robot, pose)
     if bad:
         v = bad[0]

@@ -31,8 +31,8 @@ from ..tolerances import tolerances as _tol
 from .chain import LimbSpec, RobotSpec, compile_robot
 from .closed_form import LimbUnreachable, closed_form_ik, limb_pattern
 from . import kernel as _kernel
-from .closure import Evaluation, coords6, evaluate, kernel_evaluation, platform_frame
-from .state import limb_state
+from .closure import Evaluation, coords6, evaluate, kernel_evaluation
+from .state import limb_states
 
 __all__ = ["solve_pose", "solve_poses", "ACCEPT_FACTOR"]
 
@@ -189,7 +189,7 @@ def _solve_kernel(spec: RobotSpec, ind: np.ndarray, x0: np.ndarray) -> tuple[np.
     if not converged[0]:
         return None
     # the frames and residuals at the converged x, as the kernel evaluated them
-    return x[0], kernel_evaluation(spec, kf)
+    return x[0], kernel_evaluation(spec, kf, with_frames=False)
 
 
 def _closed(ev: Evaluation) -> bool:
@@ -285,16 +285,16 @@ def branch_text(spec: RobotSpec, limbs) -> str:
 def _build_pose(spec: RobotSpec, ind: np.ndarray, values: dict, x: np.ndarray, ev: Evaluation,
                 check_stroke: bool = True) -> Pose:
     c6 = coords6(spec, ind, x)
-    limbs = []
-    for ls, fr in zip(spec.limbs, ev.frames):
-        q = x[ls.x_offset:ls.x_offset + ls.n_vars]
-        limbs.append(limb_state(ls, fr, q, ev.p + ev.R @ ls.p_po, ev.R @ ls.R_po, check_stroke=check_stroke))
+    limbs, arrays = limb_states(spec, x, ev.frames if ev.stacked is None else ev.stacked, ev.p, ev.R,
+                                check_stroke=check_stroke)
     robot = spec.robot
-    return Pose(robot_name=robot.name, coords={n: float(v) for n, v in zip(spec.names, c6)},
+    pose = Pose(robot_name=robot.name, coords={n: float(v) for n, v in zip(spec.names, c6)},
                 independent=dict(values), p_base_platform=ev.p.copy(), R_base_platform=ev.R.copy(),
                 p_base_reference=ev.p + ev.R @ robot.platform.reference_point,
-                limbs=tuple(limbs), closure_residual=float(np.max(np.abs(ev.F), initial=0.0)),
+                limbs=limbs, closure_residual=float(np.max(np.abs(ev.F), initial=0.0)),
                 branch=branch_text(spec, limbs), robot_fingerprint=robot.geometry_fingerprint)
+    pose.__dict__["_arrays"] = arrays  # the stacked states, for the solvers (state.pose_arrays)
+    return pose
 
 
 def solve_pose(robot: Robot, coords: Mapping[str, float] | None = None, *, check_range: bool = True,
@@ -314,11 +314,13 @@ def solve_pose(robot: Robot, coords: Mapping[str, float] | None = None, *, check
     ind, values = validate_coords(robot, coords, check_range)
     x0 = initial_x(spec, ind, values, initial)
     x, ev = _solve_kernel(spec, ind, x0) or _solve_x(spec, ind, x0)
-    if not _closed(ev) and initial is None:
+    closed = _closed(ev)
+    if not closed and initial is None:
         alt = _continuation(spec, ind, values)
         if alt is not None:
             x, ev = alt
-    if not _closed(ev):
+            closed = _closed(ev)
+    if not closed:
         raise _diagnose(spec, ev, values)
     pose = _build_pose(spec, ind, values, x, ev, check_stroke=check_stroke)
     if check_range if check_limits is None else check_limits:

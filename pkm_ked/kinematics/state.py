@@ -26,18 +26,19 @@ the first R joint, else of the first joint (:func:`.spring_frames.limb_frame_ind
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import KinematicsError, ModelError
 from ..model.robot import ElasticLink
-from ..model.pose import JointState, LimbState, LinkState
+from ..model.pose import JointState, LimbState, LinkState, _made
 from ..rotations import cross3, log_so3, rot_axis, signed_angle
-from .chain import JointSpec, LimbFrames, LimbSpec
+from .chain import JointSpec
 from .spring_frames import limb_frame_index, spring_rotations
 from .telescopic import stroke_violation, telescopic_joints
 
-__all__ = ["limb_state", "element_frame", "closing_q", "PARALLEL_SIN"]
+__all__ = ["limb_states", "PoseArrays", "pose_arrays", "element_frame", "closing_q", "PARALLEL_SIN"]
 
 #: |sin| of the angle between the reference axis and the beam below which the element
 #: frame's y falls back to the start joint's child-frame y
@@ -95,64 +96,157 @@ def _wrap_q(js: JointSpec, q: np.ndarray) -> np.ndarray:
     return q.copy()
 
 
-def _joint_states(ls: LimbSpec, fr: LimbFrames, q: np.ndarray, p_A, R_A):
-    qs = []
-    for k, js in enumerate(ls.joints):
-        if js.closing:
-            qj, R_mid = closing_q(js, fr.R_parent[k], R_A)
-            fr.R_child[k], fr.R_mid[k], fr.p_child[k] = R_A, R_mid, p_A
-        else:
-            qj = _wrap_q(js, q[js.offset:js.offset + js.n_vars])
-        qs.append(qj)
-    R_limb = fr.R_child[limb_frame_index(ls.limb)]
-    out = []
-    for k, js in enumerate(ls.joints):
-        p = fr.p_parent[k] if js.joint.telescopic is not None else fr.p_child[k]  # the gland
-        R_t, R_r = spring_rotations(js.joint, fr.R_parent[k], fr.R_child[k], fr.R_mid[k], R_limb)
-        out.append(JointState(key=js.joint.key, type=js.type, p_base=np.array(p),
-                              R_base_parent=np.array(fr.R_parent[k]),
-                              R_base_child=np.array(fr.R_child[k]), R_base_spring=np.array(R_t),
-                              R_base_spring_rot=np.array(R_r), q=np.asarray(qs[k], float)))
-    return tuple(out)
+@dataclass(frozen=True)
+class PoseArrays:
+    """A pose's joint and link states stacked, limb after limb (read-only; the states' fields
+    are views of these where the pose was built by :func:`limb_states`): joint centres ``P``
+    (nj, 3), frames ``R_parent``, ``R_child``, ``R_t`` (translational springs), ``R_r``
+    (rotational springs) (nj, 3, 3); links' ``start``, ``end`` (nl, 3), ``R_link``
+    (nl, 3, 3); limb frames ``R_limb`` (n_limbs, 3, 3); per limb its ``names`` and
+    ``joint_range``, ``link_range`` [start, stop)."""
+
+    names: tuple
+    P: np.ndarray
+    R_parent: np.ndarray
+    R_child: np.ndarray
+    R_t: np.ndarray
+    R_r: np.ndarray
+    start: np.ndarray
+    end: np.ndarray
+    R_link: np.ndarray
+    R_limb: np.ndarray
+    joint_range: tuple
+    link_range: tuple
 
 
-def _link_states(ls: LimbSpec, fr: LimbFrames, joints: tuple[JointState, ...]):
-    """Link k runs from joint k's centre (its child-frame origin) to joint k+1's frame origin
-    (its parent side); the two differ only at a P joint, whose stroke is the gap between the
-    link before it and its centre (bridged by the joint itself)."""
-    out = []
-    for k, link in enumerate(ls.limb.links):
-        a = joints[k]
-        start = a.p_base.copy()
-        end = joints[k + 1].p_base.copy() if k + 1 == len(ls.joints) - 1 else np.array(fr.p_parent[k + 1])
-        if isinstance(link, ElasticLink):
-            R = element_frame(start, end, a.R_base_child, link.y_axis)
-        else:
-            R = a.R_base_child.copy()
-        out.append(LinkState(key=link.key, p_base_start=start, p_base_end=end, R_base_link=R))
-    return tuple(out)
+@dataclass(frozen=True)
+class _StatePlan:
+    """The pose-independent part of :func:`limb_states` for one compiled robot (joints and
+    links flattened limb after limb)."""
+
+    joint_range: tuple
+    link_range: tuple
+    gland: np.ndarray        # (nj,) telescopic P joints: the centre is the frame origin
+    limb_of: np.ndarray      # (nj,) each joint's limb
+    frame_joint: np.ndarray  # (n_limbs,) the limb frame's joint (global index)
+    closing: tuple           # global index of each limb's closing joint
+    link_start: np.ndarray   # (nl,) joint whose centre a link starts at
+    link_end: np.ndarray     # (nl,) joint at whose centre (or frame origin) it ends
+    end_centre: np.ndarray   # (nl,) the link ends at that joint's centre (else its frame origin)
+    elastic: tuple           # (link index, y_axis) of the elastic links
+    rigid: np.ndarray        # (nl,) bool
+    telescopic: tuple        # (limb, joint index in limb, global joint index)
 
 
-def _limb_frame(ls: LimbSpec, joints: tuple[JointState, ...]) -> np.ndarray:
-    names = [js.joint.name for js in ls.joints]
-    fj = ls.limb.frame_joint
-    if fj is not None and fj not in names:
-        raise ModelError(f"limb {ls.name!r}: frame_joint {fj!r} is not one of its joints {names}",
-                         path=f"limbs[{ls.index}].frame_joint", expected=f"one of {names}", got=fj)
-    return joints[limb_frame_index(ls.limb)].R_base_child.copy()
+def _state_plan(spec) -> _StatePlan:
+    jr, lr, gland, limb_of, fj, closing = [], [], [], [], [], []
+    l_start, l_end, centre, elastic, rigid, tele = [], [], [], [], [], []
+    j0 = n0 = 0
+    for li, ls in enumerate(spec.limbs):
+        names = [js.joint.name for js in ls.joints]
+        f = ls.limb.frame_joint
+        if f is not None and f not in names:
+            raise ModelError(f"limb {ls.name!r}: frame_joint {f!r} is not one of its joints {names}",
+                             path=f"limbs[{ls.index}].frame_joint", expected=f"one of {names}", got=f)
+        jr.append((j0, j0 + len(ls.joints)))
+        fj.append(j0 + limb_frame_index(ls.limb))
+        for k, js in enumerate(ls.joints):
+            gland.append(js.joint.telescopic is not None)
+            limb_of.append(li)
+            if js.closing:
+                closing.append(j0 + k)
+        links = ls.limb.links
+        lr.append((n0, n0 + len(links)))
+        for k, link in enumerate(links):
+            l_start.append(j0 + k)
+            l_end.append(j0 + k + 1)
+            centre.append(k + 1 == len(ls.joints) - 1)
+            if isinstance(link, ElasticLink):
+                elastic.append((n0 + k, link.y_axis))
+            rigid.append(not isinstance(link, ElasticLink))
+        tele += [(li, k, j0 + k) for k in telescopic_joints(ls.limb)]
+        j0 += len(ls.joints)
+        n0 += len(links)
+    return _StatePlan(joint_range=tuple(jr), link_range=tuple(lr), gland=np.array(gland, bool),
+                      limb_of=np.array(limb_of, int),
+                      frame_joint=np.array(fj, int), closing=tuple(closing),
+                      link_start=np.array(l_start, int), link_end=np.array(l_end, int),
+                      end_centre=np.array(centre, bool), elastic=tuple(elastic), rigid=np.array(rigid, bool),
+                      telescopic=tuple(tele))
 
 
-def limb_state(ls: LimbSpec, fr: LimbFrames, q: np.ndarray, p_A: np.ndarray,
-               R_A: np.ndarray, check_stroke: bool = True) -> LimbState:
-    """The :class:`LimbState` of a solved limb (joint variables ``q`` (n_vars,), frames
-    ``fr``, attachment frame ``p_A``, ``R_A``); KinematicsError (code ``"stroke"``) for a
-    telescopic joint outside its stroke when ``check_stroke``."""
-    joints = _joint_states(ls, fr, q, p_A, R_A)
-    links = _link_states(ls, fr, joints)
-    for k in telescopic_joints(ls.limb) if check_stroke else ():
-        why = stroke_violation(ls.limb.joints[k], links[k].length, links[k - 1].length)
-        if why:
-            raise KinematicsError(why, limb=ls.name, joint=ls.limb.joints[k].key, code="stroke",
-                                  constraint="0 < s <= rod_length, rod_length - s <= cylinder length",
-                                  hint="keep the pose inside the legs' strokes")
-    return LimbState(name=ls.name, joints=joints, links=links, R_base_limb=_limb_frame(ls, joints))
+_STATE_PLANS: dict = {}
+
+
+def limb_states(spec, x: np.ndarray, frames, p: np.ndarray, R: np.ndarray,
+                check_stroke: bool = True) -> tuple[tuple, PoseArrays]:
+    """Every limb's :class:`LimbState` at the solution
+    ``x`` (n_x,) with the limbs' chain frames ``frames`` (stacked (Pp, Pc, Rp, Rc, Rm) over
+    the joints, limb after limb, as the compiled kernel gives them, or a list of
+    :class:`.chain.LimbFrames`) and the platform frame ``p``, ``R``; built on stacked arrays
+    (returned too: the states' arrays are views of them). KinematicsError (code
+    ``"stroke"``) for a telescopic joint outside its stroke when ``check_stroke``."""
+    from .chain import cached_per_object
+
+    plan = cached_per_object(_STATE_PLANS, spec, _state_plan)
+    if isinstance(frames, tuple):
+        Pp, Pc, Rp, Rc, Rm = (np.array(a, float) for a in frames)
+    else:
+        Pp, Pc, Rp, Rc, Rm = (np.array([a for fr in frames for a in getattr(fr, f)], float)
+                              for f in ("p_parent", "p_child", "R_parent", "R_child", "R_mid"))
+    nj = Pp.shape[0]
+    qs = [None] * nj
+    # the closing joints: child frame the attachment frame, variables from the frames
+    for ls, j in zip(spec.limbs, plan.closing):
+        R_A, p_A = R @ ls.R_po, p + R @ ls.p_po
+        qj, R_mid = closing_q(ls.closing, Rp[j], R_A)
+        Rc[j], Rm[j], Pc[j] = R_A, R_mid, p_A
+        qs[j] = np.asarray(qj, float)
+    for ls, (a, b) in zip(spec.limbs, plan.joint_range):
+        for k, js in enumerate(ls.joints):
+            if not js.closing:
+                qs[a + k] = _wrap_q(js, x[ls.x_offset + js.offset:ls.x_offset + js.offset + js.n_vars])
+    P = np.where(plan.gland[:, None], Pp, Pc)
+    R_limb = Rc[plan.frame_joint]
+    joints = [js.joint for ls in spec.limbs for js in ls.joints]
+    springs = [spring_rotations(joints[j], Rp[j], Rc[j], Rm[j], R_limb[plan.limb_of[j]]) for j in range(nj)]
+    R_t = np.array([t for t, _ in springs]).reshape(nj, 3, 3)
+    R_r = np.array([r for _, r in springs]).reshape(nj, 3, 3)
+    start = P[plan.link_start]
+    end = np.where(plan.end_centre[:, None], P[plan.link_end], Pp[plan.link_end])
+    R_link = Rc[plan.link_start]
+    for n, y_axis in plan.elastic:
+        R_link[n] = element_frame(start[n], end[n], Rc[plan.link_start[n]], y_axis)
+    for a in (P, Rp, Rc, R_t, R_r, start, end, R_link, R_limb):
+        a.setflags(write=False)
+    arrays = PoseArrays(names=tuple(ls.name for ls in spec.limbs), P=P, R_parent=Rp, R_child=Rc, R_t=R_t, R_r=R_r,
+                        start=start, end=end, R_link=R_link, R_limb=R_limb, joint_range=plan.joint_range,
+                        link_range=plan.link_range)
+    limbs = []
+    for li, (ls, (a, b), (c, d)) in enumerate(zip(spec.limbs, plan.joint_range, plan.link_range)):
+        joints = tuple(_made(JointState, key=js.joint.key, type=js.type, p_base=P[a + k], R_base_parent=Rp[a + k],
+                             R_base_child=Rc[a + k], R_base_spring=R_t[a + k], q=qs[a + k],
+                             R_base_spring_rot=R_r[a + k])
+                       for k, js in enumerate(ls.joints))
+        links = tuple(_made(LinkState, key=link.key, p_base_start=start[c + k], p_base_end=end[c + k],
+                            R_base_link=R_link[c + k])
+                      for k, link in enumerate(ls.limb.links))
+        limbs.append(_made(LimbState, name=ls.name, joints=joints, links=links, R_base_limb=R_limb[li]))
+    if check_stroke:
+        for li, k, _ in plan.telescopic:
+            ls, links = spec.limbs[li], limbs[li].links
+            why = stroke_violation(ls.limb.joints[k], links[k].length, links[k - 1].length)
+            if why:
+                raise KinematicsError(why, limb=ls.name, joint=ls.limb.joints[k].key, code="stroke",
+                                      constraint="0 < s <= rod_length, rod_length - s <= cylinder length",
+                                      hint="keep the pose inside the legs' strokes")
+    return tuple(limbs), arrays
+
+
+def pose_arrays(robot, pose) -> PoseArrays | None:
+    """The stacked states of ``pose`` (:class:`PoseArrays`) as its solve left them (None for
+    a pose made otherwise, or whose limbs are not ``robot``'s in order)."""
+    arr = pose.__dict__.get("_arrays")
+    if arr is None or arr.names != tuple(limb.name for limb in robot.limbs):
+        return None
+    return arr

@@ -41,6 +41,20 @@ def _freeze(obj) -> None:
             object.__setattr__(obj, name, Coordinates(value))
 
 
+def _made(cls, **fields):
+    """An instance of the frozen state dataclass ``cls`` with ``fields`` (every field, each
+    in its final form: arrays, which are made read-only here, and no plain dicts), without
+    the dataclass's ``__init__``: the pose builders make thousands of these per second and
+    the frozen ``__init__`` costs as much as their arithmetic. The instance is the same as
+    ``cls(**fields)`` would give."""
+    obj = object.__new__(cls)
+    obj.__dict__.update(fields)
+    for value in fields.values():
+        if isinstance(value, np.ndarray):
+            value.setflags(write=False)
+    return obj
+
+
 @dataclass(frozen=True)
 class JointState:
     """One joint at the pose.

@@ -208,9 +208,9 @@ def static_result(asm, u: np.ndarray, lam: np.ndarray, F: np.ndarray) -> StaticR
                 float(np.max(np.maximum(_norms(base[:, :3]), _norms(base[:, 3:]) / RESIDUAL_LENGTH_M), initial=0.0)),
                 float(np.max(np.abs(F), initial=0.0)))
     worst = float(np.max(np.maximum(_norms(res[:, :3]), _norms(res[:, 3:]) / RESIDUAL_LENGTH_M), initial=0.0))
-    for x in (u, lam, fres, mres, worst):
-        if not np.all(np.isfinite(x)):
-            raise SolverError("the static solution is not finite; check the robot's springs and "
+    if not (math.isfinite(fres) and math.isfinite(mres) and math.isfinite(worst) and np.isfinite(u).all()
+            and np.isfinite(lam).all()):
+        raise SolverError("the static solution is not finite; check the robot's springs and "
                               "sections for extreme values")
     if scale > 0 and worst > _tol.reject_unbalanced_rel * scale:
         bad = max(bodies.values(), key=lambda b: b.norm)

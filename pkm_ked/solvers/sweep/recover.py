@@ -26,6 +26,7 @@ from ...assembly.synthesis import check_pose
 from ...assembly.tables import JointTable, NodeLayout, coupling_maps, layout_index
 from ...errors import SolverError
 from ...kinematics.chain import cached_per_object, compile_robot
+from ...kinematics.state import PoseArrays, pose_arrays
 from ...model.robot import ElasticLink, RigidLink
 from ...rotations import cross3, hat
 from .batch_kinematics import BatchLimb, BatchPoses
@@ -157,29 +158,13 @@ def topology(robot, limb_rows) -> _Topology:
     return top
 
 
-@dataclass(frozen=True)
-class _Frames:
-    """A pose's joint and link states gathered once, limb after limb: joint centres ``P``
-    (nj, 3), frames ``R_parent``, ``R_child``, ``R_t`` (translational springs), ``R_r``
-    (rotational springs) (nj, 3, 3); links' ``start``, ``end`` (nl, 3), ``R_link`` (nl, 3, 3);
-    ``R_limb`` (n_limbs, 3, 3); ``joint_range``, ``link_range`` per limb [start, stop)."""
-
-    P: np.ndarray
-    R_parent: np.ndarray
-    R_child: np.ndarray
-    R_t: np.ndarray
-    R_r: np.ndarray
-    start: np.ndarray
-    end: np.ndarray
-    R_link: np.ndarray
-    R_limb: np.ndarray
-    joint_range: tuple
-    link_range: tuple
-
-
-def _gather(robot, pose) -> _Frames:
-    """The :class:`_Frames` of ``pose`` (SolverError where a limb's state does not have the
-    robot's joints and links)."""
+def _gather(robot, pose) -> PoseArrays:
+    """The stacked states (:class:`pkm_ked.kinematics.state.PoseArrays`) of ``pose``: those
+    its solve left, else gathered from its limbs' states (SolverError where a limb's state
+    does not have the robot's joints and links)."""
+    arrays = pose_arrays(robot, pose)
+    if arrays is not None:
+        return arrays
     states = [pose.limb(limb.name) for limb in robot.limbs]
     joints, links, jr, lr = [], [], [], []
     for limb, ls in zip(robot.limbs, states):
@@ -192,7 +177,7 @@ def _gather(robot, pose) -> _Frames:
         links += ls.links
     nj, nl = len(joints), len(links)
     arr = lambda items, f, shape: np.array([f(x) for x in items], float).reshape(shape)  # noqa: E731
-    return _Frames(P=arr(joints, lambda j: j.p_base, (nj, 3)), R_parent=arr(joints, lambda j: j.R_base_parent, (nj, 3, 3)),
+    return PoseArrays(names=tuple(limb.name for limb in robot.limbs), P=arr(joints, lambda j: j.p_base, (nj, 3)), R_parent=arr(joints, lambda j: j.R_base_parent, (nj, 3, 3)),
                    R_child=arr(joints, lambda j: j.R_base_child, (nj, 3, 3)),
                    R_t=arr(joints, lambda j: j.R_base_spring, (nj, 3, 3)),
                    R_r=arr(joints, lambda j: j.R_base_spring_rot, (nj, 3, 3)),
@@ -202,18 +187,22 @@ def _gather(robot, pose) -> _Frames:
                    link_range=tuple(lr))
 
 
-def _batch_of(robot, pose, fr: _Frames) -> BatchPoses:
+def _batch_of(robot, pose, fr: PoseArrays) -> BatchPoses:
     """The :class:`.batch_kinematics.BatchPoses` of the single ``pose`` (the frames the core
     takes, as :func:`.core.poses_batch` gives them) from its gathered frames ``fr``."""
     ps = robot.pose_spec
     limbs = []
+    # writable copies, as poses_batch's (the pose's own arrays are read-only, another
+    # signature for the compiled kernels that may take them)
+    P, R_parent, R_child, R_t, R_r, start, end, R_link, R_limb = (
+        np.array(a) for a in (fr.P, fr.R_parent, fr.R_child, fr.R_t, fr.R_r, fr.start, fr.end, fr.R_link, fr.R_limb))
     for li, (limb, (a, b), (c, d)) in enumerate(zip(robot.limbs, fr.joint_range, fr.link_range)):
-        p_child, R_t = fr.P[None, a:b], fr.R_t[None, a:b]
+        p_child, R_s = P[None, a:b], R_t[None, a:b]
         limbs.append(BatchLimb(name=limb.name, p_parent=np.full_like(p_child, np.nan), p_child=p_child,
-                               R_parent=fr.R_parent[None, a:b], R_child=fr.R_child[None, a:b],
-                               R_mid=np.full_like(R_t, np.nan), R_spring=R_t, R_spring_rot=fr.R_r[None, a:b],
-                               q=np.zeros((1, 0)), link_start=fr.start[None, c:d], link_end=fr.end[None, c:d],
-                               R_link=fr.R_link[None, c:d], R_limb=fr.R_limb[None, li]))
+                               R_parent=R_parent[None, a:b], R_child=R_child[None, a:b],
+                               R_mid=np.full_like(R_s, np.nan), R_spring=R_s, R_spring_rot=R_r[None, a:b],
+                               q=np.zeros((1, 0)), link_start=start[None, c:d], link_end=end[None, c:d],
+                               R_link=R_link[None, c:d], R_limb=R_limb[None, li]))
     f = lambda v: np.array(v, float)[None]  # noqa: E731
     return BatchPoses(spec=compile_robot(robot), ind=f([pose.coords[c.name] for c in ps.independent]),
                       coords=f([pose.coords[n] for n in ps.names]), x=np.zeros((1, 0)),
@@ -222,14 +211,14 @@ def _batch_of(robot, pose, fr: _Frames) -> BatchPoses:
                       residual=np.array([pose.closure_residual], float), rcond=np.ones(1), limbs=limbs, messages={})
 
 
-def pose_structure(robot, pose, limb_rows, frames: _Frames | None = None) -> PoseStructure:
+def pose_structure(robot, pose, limb_rows, frames: PoseArrays | None = None) -> PoseStructure:
     """The :class:`PoseStructure` of ``robot`` at ``pose``; ``limb_rows[k]``: the constraint
     rows of limb k (its joints' rigid directions first, in joint and direction order, as
     :func:`pkm_ked.assembly.assemble_limb` numbers them, then its zero-twist rows). The
     nodes, couplings and point maps are those of :func:`pkm_ked.assembly.assemble` (a node
     within :data:`pkm_ked.assembly.dofs.NODE_TOL_M` of an elastic link's joint centre takes
     it directly, any other point is carried by a rigid arm from the nearest node). ``frames``:
-    the pose's :class:`_Frames`, if gathered already."""
+    the pose's :class:`PoseArrays`, if gathered already."""
     top = topology(robot, limb_rows)
     fr = _gather(robot, pose) if frames is None else frames
     nodes = [np.asarray(pose.p_base_reference, float)[None, :]]
