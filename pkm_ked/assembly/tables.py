@@ -90,18 +90,22 @@ def coupling_maps(R_t: np.ndarray, R_r: np.ndarray, arm_c: np.ndarray, arm_p: np
     T = np.zeros((nj, 6, 6))
     T[:, :3, :3] = R_t
     T[:, 3:, 3:] = R_r
-    A = np.zeros((nj, 6, 12))
-    i3 = np.arange(3)
-    for half, arm, sign in ((0, arm_c, 1.0), (6, arm_p, -1.0)):
-        A[:, i3, half + i3] = sign
-        A[:, 3 + i3, half + 3 + i3] = sign
-        x, y, z = arm[:, 0], arm[:, 1], arm[:, 2]
-        # -sign hat(arm) in the translation rows of the rotation columns
-        A[:, 0, half + 4], A[:, 0, half + 5] = sign * z, -sign * y
-        A[:, 1, half + 3], A[:, 1, half + 5] = -sign * z, sign * x
-        A[:, 2, half + 3], A[:, 2, half + 4] = sign * y, -sign * x
-    A[grounded, :, 6:] = 0.0
-    G = np.swapaxes(T, 1, 2) @ A
+    # the blocks of T^T [A_c, -A_p]: [[R_t^T, -R_t^T hat(arm_c), -R_t^T, R_t^T hat(arm_p)],
+    #                                 [0, R_r^T, 0, -R_r^T]]
+    Rt_T, Rr_T = np.swapaxes(R_t, 1, 2), np.swapaxes(R_r, 1, 2)
+    arms = np.concatenate([arm_c, arm_p])
+    H = np.zeros((2 * nj, 3, 3))
+    H[:, 0, 1], H[:, 0, 2], H[:, 1, 2] = -arms[:, 2], arms[:, 1], -arms[:, 0]
+    H[:, 1, 0], H[:, 2, 0], H[:, 2, 1] = arms[:, 2], -arms[:, 1], arms[:, 0]
+    RH = np.concatenate([Rt_T, Rt_T]) @ H
+    G = np.zeros((nj, 6, 12))
+    G[:, :3, 0:3] = Rt_T
+    G[:, :3, 3:6] = -RH[:nj]
+    G[:, 3:, 3:6] = Rr_T
+    G[:, :3, 6:9] = -Rt_T
+    G[:, :3, 9:12] = RH[nj:]
+    G[:, 3:, 9:12] = -Rr_T
+    G[grounded, :, 6:] = 0.0
     return T, G
 
 

@@ -33,7 +33,17 @@ from .batch_kinematics import BatchLimb, BatchPoses
 from .batch_limbs import condensed_row
 from .core import check_invariance, limb_condensed_at, make_plan, poses_batch, solve_posed
 
-__all__ = ["PoseStructure", "pose_structure", "topology", "single_pose_plan", "recover_limbs", "static_core"]
+__all__ = ["PoseStructure", "LimbPart", "pose_structure", "topology", "single_pose_plan", "recover_limbs", "static_core"]
+
+
+@dataclass(frozen=True)
+class LimbPart:
+    """A limb's bodies in the assembly's numbering: dof ``first_dof`` .. + ``n_dofs``."""
+
+    name: str
+    first_dof: int
+    n_dofs: int
+    bodies: tuple
 
 
 @dataclass(frozen=True)
@@ -224,6 +234,7 @@ def pose_structure(robot, pose, limb_rows, frames: PoseArrays | None = None) -> 
     nodes = [np.asarray(pose.p_base_reference, float)[None, :]]
     for n, (_, _, s) in enumerate(top.links):
         start = fr.start[n]
+        # the assembly's own expression (the nodes are compared bit for bit)
         nodes.append(start[None, :] if s is None else start[None, :] * (1.0 - s) + fr.end[n][None, :] * s)
     nodes = np.concatenate(nodes)
     P, R_t, R_r = fr.P, fr.R_t, fr.R_r
