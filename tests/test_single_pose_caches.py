@@ -196,3 +196,15 @@ def test_quick_limit_test_never_passes_a_violation(name):
         n_in += not bad
         n_out += bool(bad)
     assert n_in > 0
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_singularity_from_the_solve_equals_from_the_pose(name):
+    """The measures at the x the solve kept equal those at the pose's own joint variables
+    (a pose without the kept arrays) to round-off, the worst limb the same."""
+    robot = _robot(name)
+    for pose in _poses(robot, 3, 23):
+        a, b = singularity(robot, pose), singularity(robot, _unstashed(pose))
+        assert a.limb_inverse == b.limb_inverse and a.singular == b.singular
+        for f in ("rcond_forward", "rcond_inverse", "rcond_parameterization"):
+            assert abs(getattr(a, f) - getattr(b, f)) <= 1e-12 * max(getattr(b, f), 1e-300), f

@@ -28,6 +28,7 @@ import numpy as np
 
 from ..model.robot import Robot
 from ..model.pose import Pose
+from ..rotations import hat
 from ..tolerances import tolerances as _tol
 from .chain import RobotSpec, cached_per_object, compile_robot
 from . import kernel as _kernel
@@ -157,6 +158,45 @@ def _blocks(spec: RobotSpec):
 _BLOCKS: dict = {}
 
 
+def _solved_jacobians(robot: Robot, spec: RobotSpec, pose: Pose):
+    """The Jacobians the measures take, at the x the pose's solve kept (its stacked states,
+    :func:`.state.pose_arrays`): an :class:`.closure.Evaluation` with ``Jtw`` and ``Jq``
+    (``J6`` and ``frames`` left out) and the kernel's Jacobian w.r.t. x (= ``Jx``); None for a
+    pose without them. The twist rows as :func:`.closure.kernel_evaluation`'s, the chain end
+    and attachment frames the closing joints' parent and child frames."""
+    from .chain import LimbFrames
+    from .closure import limb_residual
+    from .state import pose_arrays
+
+    arr = pose_arrays(robot, pose)
+    if arr is None or arr.x is None or arr.x.shape != (spec.n_x,):
+        return None
+    ind = np.array([pose.coords[spec.names[i]] for i in spec.ind_index])
+    J = _kernel.residuals(_kernel.kernel_spec(spec), ind[None], arr.x[None], jac=True)[1][0]
+    R, p = pose.R_base_platform, pose.p_base_platform
+    Jtw = np.zeros((spec.n_res, 6))
+    for ls, j in zip(spec.limbs, arr.closing):
+        r0, r3, r1 = ls.r_offset, ls.r_offset + 3, ls.r_offset + ls.n_closure
+        r_arm = R @ ls.p_po
+        Jtw[r0:r3, :3] = -np.eye(3)
+        Jtw[r0:r3, 3:] = hat(r_arm)
+        if r1 > r3:
+            end = LimbFrames([p + r_arm], [], [arr.R_parent[j]], [], [])
+            Jtw[r3:r1, 3:] = -limb_residual(ls, end, p + r_arm, arr.R_child[j])[1]
+    ev = Evaluation(F=np.zeros(spec.n_res), J6=None, Jtw=Jtw, Jq=J[:, spec.n_dep:], frames=[], p=p, R=R)
+    return ev, J
+
+
+def _evaluation(robot: Robot, spec: RobotSpec, pose: Pose) -> tuple[Evaluation, np.ndarray]:
+    """(evaluation with Jtw, Jq; Jx) at ``pose``: from its solve's x where kept, else from
+    the pose's joint variables (:func:`_at`)."""
+    got = _solved_jacobians(robot, spec, pose)
+    if got is not None:
+        return got
+    _, ev = _at(spec, pose, with_frames=False)
+    return ev, ev.Jx(spec)
+
+
 def _measures(spec: RobotSpec, ev: Evaluation) -> tuple[float, float, str | None]:
     """(forward rcond, worst inverse rcond, its limb) of the evaluation ``ev``."""
     passive, blocks = cached_per_object(_BLOCKS, spec, _blocks)
@@ -172,10 +212,10 @@ def _measures(spec: RobotSpec, ev: Evaluation) -> tuple[float, float, str | None
 def singularity(robot: Robot, pose: Pose, rcond: float | None = None) -> Singularity:
     """The :class:`Singularity` measures at ``pose`` (see the module doc)."""
     spec = compile_robot(robot)
-    _, ev = _at(spec, pose, with_frames=False)
+    ev, Jx = _evaluation(robot, spec, pose)
     r_fwd, worst, worst_limb = _measures(spec, ev)
     return Singularity(rcond_forward=r_fwd, rcond_inverse=worst, limb_inverse=worst_limb,
-                       rcond_parameterization=_rcond(ev.Jx(spec)),
+                       rcond_parameterization=_rcond(Jx),
                        threshold=_tol.singular_rcond if rcond is None else rcond)
 
 
@@ -192,13 +232,13 @@ def warn_near_singular(robot: Robot, pose: Pose) -> Singularity | None:
     if not getattr(pose, "robot_fingerprint", ""):
         return None  # a pose built by hand carries no closure state to measure
     spec = compile_robot(robot)
-    _, ev = _at(spec, pose, with_frames=False)
+    ev, Jx = _evaluation(robot, spec, pose)
     r_fwd, r_inv, limb_inv = _measures(spec, ev)
     worst = min(r_fwd, r_inv)
     if worst >= _tol.near_singular_rcond:
         return None  # the parameterization's rcond is computed only for a warning
     s = Singularity(rcond_forward=r_fwd, rcond_inverse=r_inv, limb_inverse=limb_inv,
-                    rcond_parameterization=_rcond(ev.Jx(spec)), threshold=_tol.singular_rcond)
+                    rcond_parameterization=_rcond(Jx), threshold=_tol.singular_rcond)
     import warnings
 
     from ..errors import PkmKedWarning

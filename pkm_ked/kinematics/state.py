@@ -117,6 +117,10 @@ class PoseArrays:
     R_limb: np.ndarray
     joint_range: tuple
     link_range: tuple
+    #: the solve's unknowns (n_x,) and the closing joints' global indices (None: gathered
+    #: from a pose's states)
+    x: np.ndarray | None = None
+    closing: tuple | None = None
 
 
 @dataclass(frozen=True)
@@ -221,7 +225,7 @@ def limb_states(spec, x: np.ndarray, frames, p: np.ndarray, R: np.ndarray,
         a.setflags(write=False)
     arrays = PoseArrays(names=tuple(ls.name for ls in spec.limbs), P=P, R_parent=Rp, R_child=Rc, R_t=R_t, R_r=R_r,
                         start=start, end=end, R_link=R_link, R_limb=R_limb, joint_range=plan.joint_range,
-                        link_range=plan.link_range)
+                        link_range=plan.link_range, x=_read_only(x), closing=plan.closing)
     limbs = []
     for li, (ls, (a, b), (c, d)) in enumerate(zip(spec.limbs, plan.joint_range, plan.link_range)):
         joints = tuple(_made(JointState, key=js.joint.key, type=js.type, p_base=P[a + k], R_base_parent=Rp[a + k],
@@ -241,6 +245,12 @@ def limb_states(spec, x: np.ndarray, frames, p: np.ndarray, R: np.ndarray,
                                       constraint="0 < s <= rod_length, rod_length - s <= cylinder length",
                                       hint="keep the pose inside the legs' strokes")
     return tuple(limbs), arrays
+
+
+def _read_only(a: np.ndarray) -> np.ndarray:
+    a = np.array(a, float)
+    a.setflags(write=False)
+    return a
 
 
 def pose_arrays(robot, pose) -> PoseArrays | None:
