@@ -341,22 +341,27 @@ def _multipliers(plan, bp, st: PoseStructure, u: np.ndarray, rec) -> np.ndarray:
     solved for the multipliers); the zero-twist rows keep L_w w + L_g g_L."""
     tab = st.table
     spring = np.where(tab.spring, tab.k * tab.deltas(u), 0.0)
+    conds = [lp.condensed for lp in plan.limbs]
+    counts = [len(c.joint_keys) for c in conds]
+    # every joint's H w + E g_L (limb frame), turned into the base frame, then into its
+    # spring frames: all joints at once
+    H, E = ((plan.tables[2], plan.tables[3]) if plan.tables is not None
+            else (np.concatenate([c.H for c in conds]), np.concatenate([c.E for c in conds])))
+    W = np.repeat(np.array([w for w, _, _ in rec]), counts, axis=0)
+    G = np.repeat(np.array([g_l for _, g_l, _ in rec]), counts, axis=0)
+    R_L = np.repeat(np.array([bp.limbs[lp.index].R_limb[0] for lp in plan.limbs]), counts, axis=0)
+    x = np.einsum("jab,jb->ja", H, W) + np.einsum("jab,jb->ja", E, G)
+    base = (x.reshape(-1, 2, 3) @ np.swapaxes(R_L, 1, 2)).reshape(-1, 6)
+    value = -np.einsum("jba,jb->ja", tab.T, base) - spring
     lam = []
     j0 = row0 = 0
-    for lp, (w, g_l, _) in zip(plan.limbs, rec):
-        c = lp.condensed
+    for c, n, (w, g_l, _) in zip(conds, counts, rec):
         la = c.L_w @ w + c.L_g @ g_l
-        sl = slice(j0, j0 + len(c.joint_keys))
-        rows = tab.rows[sl]
+        rows = tab.rows[j0:j0 + n]
         rig = rows >= 0
-        if rig.any():
-            R_L = bp.limbs[lp.index].R_limb[0]
-            x = np.einsum("jab,b->ja", c.H, w) + np.einsum("jab,b->ja", c.E, g_l)  # limb frame
-            base = (x.reshape(-1, 2, 3) @ R_L.T).reshape(-1, 6)
-            local = np.einsum("jba,jb->ja", tab.T[sl], base)
-            la[rows[rig] - row0] = (-local - spring[sl])[rig]
+        la[rows[rig] - row0] = value[j0:j0 + n][rig]
         row0 += la.shape[0]
-        j0 = sl.stop
+        j0 += n
         lam.append(la)
     return np.concatenate([np.zeros(0)] + lam)
 
