@@ -23,6 +23,7 @@ them), else by the defaults above. A limb whose pose is out of reach raises
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -69,14 +70,19 @@ def _initial(js, n: int):
 def _near_angle(a: float, ref: float | None) -> float:
     """``a`` shifted by a multiple of 2 pi to lie nearest ``ref`` (or in (-pi, pi])."""
     ref = 0.0 if ref is None else ref
-    return float(a - _TWO_PI * np.round((a - ref) / _TWO_PI))
+    # round(): half to even, as np.round, on a Python float
+    return float(a - _TWO_PI * round((a - ref) / _TWO_PI))
 
 
 def _pick(roots, init):
     """Index of the root nearest to ``init`` (None: the first)."""
     if init is None:
         return 0
-    return int(np.argmin([abs(r - init) for r in roots]))
+    d = [abs(r - init) for r in roots]
+    for i, v in enumerate(d):  # np.argmin's answer: the first NaN, else the first smallest
+        if v != v:
+            return i
+    return d.index(min(d))
 
 
 class LimbUnreachable(KinematicsError):
@@ -105,7 +111,7 @@ def _stroke_roots(b: float, c: float, ls: LimbSpec, what: str, constraint, hint:
             raise _unreachable(ls, f"{what} has no real solution", constraint() if callable(constraint) else constraint,
                                hint)
         disc = 0.0
-    s = np.sqrt(disc)
+    s = math.sqrt(disc)
     return b - s, b + s
 
 
