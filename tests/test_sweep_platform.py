@@ -93,3 +93,44 @@ def test_positive_definite_test_equals_the_eigenvalue_test(monkeypatch):
         assert np.all(out["status"][~expect] == core.STATUS.index("singular"))
         for k in ("displacement", "stiffness", "reaction_base", "reaction_joint"):
             assert np.all(np.isnan(out[k][~expect])) and not np.any(np.isnan(out[k][expect])), k
+
+
+def test_pure_python_platform_kernel_gives_the_compiled_numbers(tmp_path):
+    """PKM_KED_JIT=0 (a fresh process) runs platform_kernel's source as plain Python: the same
+    scalar operations in the same order as the compiled kernel, so the same outputs to
+    round-off (Sprint Z3: every limb condense-once; polishing: limbs re-condensed per pose)."""
+    import os
+    import subprocess
+    import sys
+
+    from pkm_ked.solvers.sweep import platform_kernel
+
+    if not platform_kernel.JIT:
+        pytest.skip("the compiled kernel is disabled here (PKM_KED_JIT=0)")
+    root = Path(__file__).resolve().parents[1]
+    out = tmp_path / "python.npz"
+    code = (
+        "import sys, numpy as np\n"
+        f"sys.path.insert(0, {str(Path(__file__).resolve().parent)!r})\n"
+        "from pkm_ked.solvers.sweep import platform_kernel\n"
+        "from pkm_ked.solvers.sweep.core import make_plan, solve_chunk\n"
+        "from pkm_ked.topology import load_robot\n"
+        "from sweep_helpers import random_ind\n"
+        "assert not platform_kernel.JIT\n"
+        "res = {}\n"
+        f"for name in {NAMES!r}:\n"
+        f"    robot = load_robot({str(ROBOTS)!r} + '/' + name + '.yaml')\n"
+        f"    r = solve_chunk(make_plan(robot, {ALL!r}, 6), random_ind(robot, 6, 11))\n"
+        "    res.update({name + '/' + k: v for k, v in r.items() if k != 'message'})\n"
+        f"np.savez({str(out)!r}, **res)\n")
+    env = dict(os.environ, PKM_KED_JIT="0", PYTHONPATH=str(root), OPENBLAS_NUM_THREADS="1")
+    subprocess.run([sys.executable, "-c", code], check=True, env=env, cwd=str(root))
+    ref = np.load(out)
+    for name in NAMES:
+        robot = load_robot(str(ROBOTS / f"{name}.yaml"))
+        ours = solve_chunk(make_plan(robot, ALL, 6), random_ind(robot, 6, 11))
+        assert np.all(ours["status"] == 0)
+        for k in ("status", "displacement", "stiffness", "reaction_base", "reaction_joint", "frequencies"):
+            a, b = ours[k], ref[f"{name}/{k}"]
+            scale = np.max(np.abs(a), axis=tuple(range(1, a.ndim)), keepdims=True) if a.ndim > 1 else 1.0
+            np.testing.assert_allclose(a / scale, b / scale, rtol=0, atol=1e-13, err_msg=f"{name} {k}")

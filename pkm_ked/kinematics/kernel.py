@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import functools
 import math
+import threading
 from dataclasses import dataclass
 
 import numba
@@ -27,12 +28,17 @@ import numpy as np
 from ..rotations import euler_matrix
 from ..tolerances import tolerances as _tol
 from .chain import RobotSpec, cached_per_object
+from .spring_frames import limb_frame_index
+from .telescopic import telescopic_joints
 
 __all__ = ["KernelSpec", "KernelFrames", "kernel_spec", "residuals", "newton", "dependent_guess",
-           "frames", "TYPE_CODE"]
+           "frames", "release_buffers", "TYPE_CODE", "SPRING_CODE"]
 
 #: joint type codes of the flattened spec
 TYPE_CODE = {"P": 0, "R": 1, "U": 2, "S": 3, "fixed": 4}
+#: spring frame codes (pkm_ked.model.robot.SPRING_FRAMES), and the KernelFrames field of each
+SPRING_CODE = {"parent": 0, "child": 1, "intermediate": 2, "limb": 3}
+_SPRING_FIELD = ("R_parent", "R_child", "R_mid", None)
 _CONV = {"ZXZ": 0, "XYZ": 1}
 
 _jit = functools.partial(numba.njit, cache=True, error_model="numpy")
@@ -48,13 +54,22 @@ class KernelSpec:
     ``joint_range`` (n_limbs, 2): each limb's joints [start, stop) in the flattened joint
     arrays (closing joint last); ``n_joints`` their total; ``R_ref`` (3, 3) the platform
     orientation at the home independent values with the dependent angles 0 (the target of
-    :func:`dependent_guess`)."""
+    :func:`dependent_guess`).
+
+    ``limb_args``: what the limb frames (``limb_frames=True``) need: ``sint`` (n_joints, 3)
+    per joint [telescopic, translational spring frame, rotational spring frame] (codes of
+    :data:`SPRING_CODE`), ``kl`` (n_limbs,) the flattened index of each limb's limb-frame
+    joint; ``alias`` the frames that equal another output at every pose, so are not
+    written: ``{"R_mid": "R_child"}`` without U joints, ``R_spring`` / ``R_spring_rot`` the
+    name of the frames every joint's springs use when they are the same for all joints."""
 
     spec: RobotSpec
     args: tuple
     joint_range: np.ndarray
     n_joints: int
     R_ref: np.ndarray
+    limb_args: tuple = ()
+    alias: dict | None = None
 
 
 def _flatten(spec: RobotSpec) -> KernelSpec:
@@ -96,7 +111,27 @@ def _flatten(spec: RobotSpec) -> KernelSpec:
     home = np.zeros(6)
     home[list(spec.ind_index)] = [c.home for c in ps.independent]
     R_ref = euler_matrix(ps.convention, home[3:])
-    return KernelSpec(spec=spec, args=args, joint_range=lint[:, :2].copy(), n_joints=nJ, R_ref=R_ref)
+    # the limb frames: telescopic centres, spring frames, limb frames
+    sint = np.zeros((nJ, 3), np.int64)
+    kl = np.zeros(nL, np.int64)
+    j0 = 0
+    for i, ls in enumerate(spec.limbs):
+        tele = telescopic_joints(ls.limb)
+        for k, js in enumerate(ls.joints):
+            t, r = js.joint.spring_frames
+            sint[j0 + k] = (int(k in tele), SPRING_CODE[t], SPRING_CODE[r])
+        kl[i] = j0 + limb_frame_index(ls.limb)
+        j0 += len(ls.joints)
+    alias = {}
+    if not any(js.type == "U" for ls in spec.limbs for js in ls.joints):
+        alias["R_mid"] = "R_child"  # P, R, S, fixed and the closing non-U joints: R_mid = R_child
+    for col, name in ((1, "R_spring"), (2, "R_spring_rot")):
+        codes = set(sint[:, col].tolist())
+        field = _SPRING_FIELD[codes.pop()] if len(codes) == 1 else None
+        if field is not None:
+            alias[name] = alias.get(field, field)
+    return KernelSpec(spec=spec, args=args, joint_range=lint[:, :2].copy(), n_joints=nJ, R_ref=R_ref,
+                      limb_args=(sint, kl), alias=alias)
 
 
 _CACHE: dict = {}
@@ -561,11 +596,77 @@ def _residuals_kernel(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, 
 
 
 @_jit
-def _emit(n, F, J, pp, pc, Rp, Rc, Rm, c6, S, A, piv, B, PP, PC, RP, RC, RM, C6, RPL, FF, RCOND):
-    """Pose n's outputs from one evaluation: frames, coordinates, platform rotation,
-    residuals and rcond = 1 / (|J|_F |J^-1|_F) (0 where J is singular, not square or not
-    finite). Evaluated into scratch arrays and copied out: views into the outputs would
-    alias for the compiler."""
+def _to_limb(lint, R_po, p_po, jint, ax1, ax2, sint, c6, pp, pc, Rp, Rc, Rm, V, S):
+    """The limb frames in place of the chain ends (as the sweep's limb states): a closing
+    joint's child frame and centre the platform attachment (R_A = R_P R_po, p_A = p + R_P
+    p_po; S[4] the platform rotation), its middle frame (a U: the parent frame turned by the
+    first angle, q1 = signed_angle(axis, axis2, (Rp^T R_A) axis2), as state.closing_q; else
+    R_A); a telescopic joint's centre its gland (its parent frame's origin)."""
+    for li in range(lint.shape[0]):
+        j0, j1 = lint[li, 0], lint[li, 1]
+        je = j1 - 1
+        for j in range(j0, j1):
+            if sint[j, 0]:
+                for i in range(3):
+                    pc[j, i] = pp[j, i]
+        _mm(S, 4, R_po, li, Rc, je)
+        _mv(S, 4, p_po, li, V, 0)
+        for i in range(3):
+            pc[je, i] = c6[i] + V[0, i]
+        if jint[je, 0] != 2:
+            _copy(Rc, je, Rm, je)
+            continue
+        # v = (Rp^T R_A) axis2 = Rp^T (R_A axis2); u = axis2; projections off the axis
+        _mv(Rc, je, ax2, je, V, 1)
+        for i in range(3):
+            V[2, i] = Rp[je, 0, i] * V[1, 0] + Rp[je, 1, i] * V[1, 1] + Rp[je, 2, i] * V[1, 2]
+        a0, a1, a2 = ax1[je, 0], ax1[je, 1], ax1[je, 2]
+        ua = ax2[je, 0] * a0 + ax2[je, 1] * a1 + ax2[je, 2] * a2
+        va = V[2, 0] * a0 + V[2, 1] * a1 + V[2, 2] * a2
+        u0, u1, u2 = ax2[je, 0] - ua * a0, ax2[je, 1] - ua * a1, ax2[je, 2] - ua * a2
+        v0, v1, v2 = V[2, 0] - va * a0, V[2, 1] - va * a1, V[2, 2] - va * a2
+        cr = (u1 * v2 - u2 * v1) * a0 + (u2 * v0 - u0 * v2) * a1 + (u0 * v1 - u1 * v0) * a2
+        q1 = math.atan2(cr, u0 * v0 + u1 * v1 + u2 * v2)
+        _rot_axis(ax1, je, q1, S, 0)
+        _mm(Rp, je, S, 0, Rm, je)
+
+
+@_jit
+def _emit_limb(n, lint, sint, kl, pc, Rp, Rc, Rm, wS, wR, RS, RSR, RL, BB):
+    """Pose n's spring frames RS, RSR (n_joints, 3, 3; those not aliased: ``wS``, ``wR``), limb
+    frames RL (n_limbs, 3, 3) and closing joint centres BB (n_limbs, 3) from the limb frames
+    (:func:`_to_limb`)."""
+    for li in range(lint.shape[0]):
+        j0, j1 = lint[li, 0], lint[li, 1]
+        k = kl[li]
+        for i in range(3):
+            BB[n, li, i] = pc[j1 - 1, i]
+            for c in range(3):
+                RL[n, li, i, c] = Rc[k, i, c]
+        for j in range(j0, j1):
+            for w in range(2):
+                if (wS if w == 0 else wR) == 0:
+                    continue
+                code = sint[j, 1 + w]
+                O = RS if w == 0 else RSR
+                for i in range(3):
+                    for c in range(3):
+                        if code == 0:
+                            O[n, j, i, c] = Rp[j, i, c]
+                        elif code == 1:
+                            O[n, j, i, c] = Rc[j, i, c]
+                        elif code == 2:
+                            O[n, j, i, c] = Rm[j, i, c]
+                        else:
+                            O[n, j, i, c] = Rc[k, i, c]
+
+
+@_jit
+def _emit(n, F, J, pp, pc, Rp, Rc, Rm, c6, S, A, piv, B, PP, PC, RP, RC, RM, C6, RPL, FF, RCOND, wmid):
+    """Pose n's outputs from one evaluation: frames (RM only with ``wmid``), coordinates,
+    platform rotation, residuals and rcond = 1 / (|J|_F |J^-1|_F) (0 where J is singular, not
+    square or not finite). Evaluated into scratch arrays and copied out: views into the
+    outputs would alias for the compiler."""
     n_res, n_x = J.shape
     for j in range(pp.shape[0]):
         for i in range(3):
@@ -574,7 +675,8 @@ def _emit(n, F, J, pp, pc, Rp, Rc, Rm, c6, S, A, piv, B, PP, PC, RP, RC, RM, C6,
             for k in range(3):
                 RP[n, j, i, k] = Rp[j, i, k]
                 RC[n, j, i, k] = Rc[j, i, k]
-                RM[n, j, i, k] = Rm[j, i, k]
+                if wmid:
+                    RM[n, j, i, k] = Rm[j, i, k]
     for i in range(3):
         for k in range(3):
             RPL[n, i, k] = S[4, i, k]
@@ -600,9 +702,11 @@ def _emit(n, F, J, pp, pc, Rp, Rc, Rm, c6, S, A, piv, B, PP, PC, RP, RC, RM, C6,
 @_jit
 def _newton_kernel(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, p_po, E_perp,
                    jint, R_or, p_or, ax1, ax2, IND, X, iters, tol, f_out, n_out, emit,
-                   PP, PC, RP, RC, RM, C6, RPL, FF, RCOND):
+                   PP, PC, RP, RC, RM, C6, RPL, FF, RCOND, sint, kl, lflags, RS, RSR, RL, BB):
     """Newton per pose (see the module doc); with ``emit`` the outputs of :func:`_emit` at the
-    last iterate (from the evaluation that accepted it, or a fresh one after a stall)."""
+    last iterate (from the evaluation that accepted it, or a fresh one after a stall), and
+    with ``lflags`` [limb frames, write RM, write RS, write RSR] [0] set the limb frames
+    (:func:`_to_limb`, :func:`_emit_limb`)."""
     n_x, n_res = dims[3], dims[4]
     nJ = jint.shape[0]
     pp, pc = np.empty((nJ, 3)), np.empty((nJ, 3))
@@ -667,12 +771,17 @@ def _newton_kernel(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, p_p
         f_out[n] = f
         n_out[n] = k
         if emit:
-            _emit(n, F, J, pp, pc, Rp, Rc, Rm, c6, S, A, piv, B, PP, PC, RP, RC, RM, C6, RPL, FF, RCOND)
+            if lflags[0]:
+                _to_limb(lint, R_po, p_po, jint, ax1, ax2, sint, c6, pp, pc, Rp, Rc, Rm, V, S)
+                _emit_limb(n, lint, sint, kl, pc, Rp, Rc, Rm, lflags[2], lflags[3], RS, RSR, RL, BB)
+            _emit(n, F, J, pp, pc, Rp, Rc, Rm, c6, S, A, piv, B, PP, PC, RP, RC, RM, C6, RPL, FF, RCOND,
+                  lflags[1])
 
 
 @_jit
 def _frames_kernel(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, p_po, E_perp,
-                   jint, R_or, p_or, ax1, ax2, IND, X, PP, PC, RP, RC, RM, C6, RPL, FF, RCOND):
+                   jint, R_or, p_or, ax1, ax2, IND, X, PP, PC, RP, RC, RM, C6, RPL, FF, RCOND,
+                   sint, kl, lflags, RS, RSR, RL, BB):
     n_x, n_res = dims[3], dims[4]
     nJ = jint.shape[0]
     pp, pc = np.empty((nJ, 3)), np.empty((nJ, 3))
@@ -685,7 +794,10 @@ def _frames_kernel(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, p_p
     for n in range(IND.shape[0]):
         _eval(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, p_po, E_perp, jint, R_or,
               p_or, ax1, ax2, IND[n], X[n], True, F, J, pp, pc, Rp, Rc, Rm, c6, V, S)
-        _emit(n, F, J, pp, pc, Rp, Rc, Rm, c6, S, A, piv, B, PP, PC, RP, RC, RM, C6, RPL, FF, RCOND)
+        if lflags[0]:
+            _to_limb(lint, R_po, p_po, jint, ax1, ax2, sint, c6, pp, pc, Rp, Rc, Rm, V, S)
+            _emit_limb(n, lint, sint, kl, pc, Rp, Rc, Rm, lflags[2], lflags[3], RS, RSR, RL, BB)
+        _emit(n, F, J, pp, pc, Rp, Rc, Rm, c6, S, A, piv, B, PP, PC, RP, RC, RM, C6, RPL, FF, RCOND, lflags[1])
 
 
 @_jit
@@ -780,11 +892,14 @@ def residuals(ks: KernelSpec, ind, x, jac: bool = True):
     return (F, J) if jac else F
 
 
-def newton(ks: KernelSpec, ind, x0, iters: int = 30, tol: float | None = None, with_frames: bool = False):
+def newton(ks: KernelSpec, ind, x0, iters: int = 30, tol: float | None = None, with_frames: bool = False,
+           limb_frames: bool = False, reuse: bool = False):
     """Newton iteration of N poses (see the module doc) from ``x0`` (N, n_x), at ``ind`` (N,
     n_ind). Returns (x (N, n_x), converged (N,) bool: max |F| <= tol, f (N,) max |F|, steps (N,)
-    int), and with ``with_frames`` also the :class:`KernelFrames` at x (as :func:`frames`).
-    ``tol`` defaults to 1e-3 ``tolerances.closure_position_m``."""
+    int), and with ``with_frames`` also the :class:`KernelFrames` at x (as :func:`frames`,
+    ``limb_frames`` likewise). ``tol`` defaults to 1e-3 ``tolerances.closure_position_m``.
+    ``reuse``: the frames in this thread's kept arrays, overwritten by the next call with
+    ``reuse`` in this thread (for a caller that keeps nothing of them past that)."""
     spec = ks.spec
     tol = 1e-3 * _tol.closure_position_m if tol is None else float(tol)
     ind = _batch(ind, len(spec.ind_index))
@@ -792,8 +907,8 @@ def newton(ks: KernelSpec, ind, x0, iters: int = 30, tol: float | None = None, w
     N = ind.shape[0]
     f = np.empty(N)
     steps = np.empty(N, np.int64)
-    out = _frames_out(ks, N if with_frames else 1)
-    _newton_kernel(*ks.args, ind, x, int(iters), tol, f, steps, with_frames, *_out_args(out))
+    out = _frames_out(ks, N if with_frames else 1, limb_frames and with_frames, reuse and with_frames)
+    _newton_kernel(*ks.args, ind, x, int(iters), tol, f, steps, with_frames, *_out_args(ks, out))
     if with_frames:
         out.p = out.coords[:, :3].copy()
         return x, f <= tol, f, steps, out
@@ -805,7 +920,15 @@ class KernelFrames:
     """Frames at N poses (base frame), per flattened joint (``KernelSpec.joint_range`` gives
     each limb's): ``p_parent``, ``p_child`` (N, nJ, 3), ``R_parent``, ``R_child``, ``R_mid``
     (N, nJ, 3, 3) as :class:`.chain.LimbFrames` (closing joints: the chain end); platform
-    ``p`` (N, 3), ``R`` (N, 3, 3); ``coords`` (N, 6); ``F`` (N, n_res); ``rcond`` (N,)."""
+    ``p`` (N, 3), ``R`` (N, 3, 3); ``coords`` (N, 6); ``F`` (N, n_res); ``rcond`` (N,).
+
+    With ``limb_frames`` (the sweep's limb states): a closing joint's ``p_child``, ``R_child``
+    and ``R_mid`` are the platform attachment's (centre, frame, a U's intermediate frame), a
+    telescopic joint's ``p_child`` its gland; per joint the spring frames ``R_spring``,
+    ``R_spring_rot`` (N, nJ, 3, 3) (:func:`pkm_ked.kinematics.spring_frames.spring_rotations`),
+    per limb its frame ``R_limb`` (N, n_limbs, 3, 3) and closing centre ``B`` (N, n_limbs, 3).
+    Frames equal at every pose are one array (``KernelSpec.alias``: ``R_mid`` is ``R_child``
+    without U joints)."""
 
     p_parent: np.ndarray
     p_child: np.ndarray
@@ -817,11 +940,19 @@ class KernelFrames:
     coords: np.ndarray
     F: np.ndarray
     rcond: np.ndarray
+    limb_frames: bool = False
+    R_spring: np.ndarray | None = None
+    R_spring_rot: np.ndarray | None = None
+    R_limb: np.ndarray | None = None
+    B: np.ndarray | None = None
 
     def put(self, rows: np.ndarray, other: "KernelFrames") -> None:
-        """Replace the poses ``rows`` by those of ``other`` (len(rows) poses)."""
-        for name in ("p_parent", "p_child", "R_parent", "R_child", "R_mid", "p", "R", "coords", "F", "rcond"):
-            getattr(self, name)[rows] = getattr(other, name)
+        """Replace the poses ``rows`` by those of ``other`` (len(rows) poses, the same kind)."""
+        for name in ("p_parent", "p_child", "R_parent", "R_child", "R_mid", "p", "R", "coords", "F", "rcond",
+                     "R_spring", "R_spring_rot", "R_limb", "B"):
+            a = getattr(self, name)
+            if a is not None:
+                a[rows] = getattr(other, name)
 
     def limb(self, ks: KernelSpec, i: int):
         """Limb ``i``'s frames (pp, pc, Rp, Rc, Rm), lists per joint of (N, 3) / (N, 3, 3)."""
@@ -830,25 +961,79 @@ class KernelFrames:
                      for arr in (self.p_parent, self.p_child, self.R_parent, self.R_child, self.R_mid))
 
 
-def _frames_out(ks: KernelSpec, N: int) -> KernelFrames:
-    nJ, n_res = ks.n_joints, ks.spec.n_res
-    return KernelFrames(p_parent=np.empty((N, nJ, 3)), p_child=np.empty((N, nJ, 3)),
-                        R_parent=np.empty((N, nJ, 3, 3)), R_child=np.empty((N, nJ, 3, 3)),
-                        R_mid=np.empty((N, nJ, 3, 3)), p=None, R=np.empty((N, 3, 3)),
-                        coords=np.empty((N, 6)), F=np.empty((N, n_res)), rcond=np.empty(N))
+_NONE4 = np.zeros((1, 1, 3, 3))
+_NONE3 = np.zeros((1, 1, 3))
 
 
-def _out_args(out: KernelFrames) -> tuple:
-    return (out.p_parent, out.p_child, out.R_parent, out.R_child, out.R_mid, out.coords, out.R, out.F,
-            out.rcond)
+class _Buffers(threading.local):
+    """This thread's output arrays of :func:`newton` / :func:`frames` with ``reuse``: the
+    arrays of the last KernelSpec and output kind, grown to the largest batch asked for.
+    Fresh arrays of a few MB per chunk cost more in page faults (the kernel writes every
+    page once) than the kernel spends filling them."""
+
+    key = None
+    arrays: dict = {}
 
 
-def frames(ks: KernelSpec, ind, x) -> KernelFrames:
-    """Frames, residuals and rcond (1 / (|J|_F |J^-1|_F)) at ``ind`` (N, n_ind), ``x`` (N, n_x)."""
+_BUFFERS = _Buffers()
+
+
+def release_buffers() -> None:
+    """Drop this thread's reused output arrays (see :func:`newton`'s ``reuse``)."""
+    _BUFFERS.key, _BUFFERS.arrays = None, {}
+
+
+def _frames_out(ks: KernelSpec, N: int, limb_frames: bool = False, reuse: bool = False) -> KernelFrames:
+    nJ, nL, n_res = ks.n_joints, len(ks.spec.limbs), ks.spec.n_res
+    al = ks.alias if limb_frames else {}
+    if reuse:
+        key = (id(ks), limb_frames)
+        if _BUFFERS.key != key:
+            _BUFFERS.key, _BUFFERS.arrays = key, {}
+        pool = _BUFFERS.arrays
+
+        def empty(name, shape):  # the first N rows of this thread's array (C-contiguous)
+            a = pool.get(name)
+            if a is None or a.shape[0] < shape[0]:
+                a = pool[name] = np.empty(shape)
+            return a[:shape[0]]
+    else:
+        def empty(name, shape):
+            return np.empty(shape)
+    out = KernelFrames(p_parent=empty("pp", (N, nJ, 3)), p_child=empty("pc", (N, nJ, 3)),
+                       R_parent=empty("Rp", (N, nJ, 3, 3)), R_child=empty("Rc", (N, nJ, 3, 3)),
+                       R_mid=None if "R_mid" in al else empty("Rm", (N, nJ, 3, 3)), p=None,
+                       R=empty("R", (N, 3, 3)), coords=empty("c6", (N, 6)), F=empty("F", (N, n_res)),
+                       rcond=empty("rcond", (N,)), limb_frames=limb_frames)
+    if limb_frames:
+        out.R_limb, out.B = empty("RL", (N, nL, 3, 3)), empty("B", (N, nL, 3))
+    for name in ("R_mid", "R_spring", "R_spring_rot"):  # one array for frames that are another's
+        if name in al:
+            setattr(out, name, getattr(out, al[name]))
+        elif limb_frames and getattr(out, name) is None:
+            setattr(out, name, empty(name, (N, nJ, 3, 3)))
+    return out
+
+
+def _out_args(ks: KernelSpec, out: KernelFrames) -> tuple:
+    """The kernels' output arguments: the frames, then the limb frames' (dummies without)."""
+    al = ks.alias if out.limb_frames else {}
+    wm, ws, wr = ("R_mid" not in al), ("R_spring" not in al), ("R_spring_rot" not in al)
+    lflags = np.array([out.limb_frames, wm, out.limb_frames and ws, out.limb_frames and wr], np.int64)
+    four = lambda a, w: a if w and a is not None else _NONE4  # noqa: E731
+    return (out.p_parent, out.p_child, out.R_parent, out.R_child, four(out.R_mid, wm), out.coords, out.R, out.F,
+            out.rcond, *(ks.limb_args), lflags, four(out.R_spring, lflags[2]),
+            four(out.R_spring_rot, lflags[3]), four(out.R_limb, out.limb_frames),
+            out.B if out.limb_frames else _NONE3)
+
+
+def frames(ks: KernelSpec, ind, x, limb_frames: bool = False) -> KernelFrames:
+    """Frames, residuals and rcond (1 / (|J|_F |J^-1|_F)) at ``ind`` (N, n_ind), ``x`` (N, n_x);
+    ``limb_frames``: the limb frames (see :class:`KernelFrames`)."""
     spec = ks.spec
     ind, x = _batch(ind, len(spec.ind_index)), _batch(x, spec.n_x)
-    out = _frames_out(ks, ind.shape[0])
-    _frames_kernel(*ks.args, ind, x, *_out_args(out))
+    out = _frames_out(ks, ind.shape[0], limb_frames)
+    _frames_kernel(*ks.args, ind, x, *_out_args(ks, out))
     out.p = out.coords[:, :3].copy()
     return out
 

@@ -258,7 +258,7 @@ def _batch_x(robot, X):
     from ..solvers.sweep.batch_kinematics import solve_batch
 
     try:
-        bp = solve_batch(robot, X, fallback=False, lanes=True)
+        bp = solve_batch(robot, X, fallback=False, limbs="none")
     except Exception:  # noqa: BLE001 - the per-sample Newton decides, as without the batch
         return None
     x = np.array(bp.x, dtype=float)

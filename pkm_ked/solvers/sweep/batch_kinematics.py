@@ -27,9 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...errors import KinematicsError
+from ...errors import KinematicsError, ModelError
 from ...kinematics.chain import LimbSpec, RobotSpec, compile_robot
-from ...kinematics.spring_frames import limb_frame_index, spring_rotations
 from ...kinematics.state import PARALLEL_SIN
 from ...kinematics.telescopic import stroke_violation, telescopic_joints
 from ...model.robot import ElasticLink
@@ -37,7 +36,8 @@ from ...tolerances import tolerances as _tol
 from ...kinematics import kernel as _kernel
 from ...kinematics.kernel import kernel_spec
 
-__all__ = ["BatchLimb", "BatchPoses", "solve_batch", "pose_from_batch", "rodrigues", "hat_b"]
+__all__ = ["BatchLimb", "BatchPoses", "solve_batch", "pose_from_batch", "rodrigues", "hat_b", "stacked_joint_frames",
+           "LIMBS"]
 
 #: a pose is accepted when its max closure residual is below this (m, rad)
 ACCEPT = 1e3 * _tol.closure_position_m
@@ -73,12 +73,6 @@ def rodrigues(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
     R[..., 2, 1] = z * y * C + x * s
     R[..., 2, 2] = c + z * z * C
     return R
-
-
-def _signed_angle_b(axis: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    u_p = u - (u @ axis)[..., None] * axis
-    v_p = v - (v @ axis)[..., None] * axis
-    return np.arctan2(np.cross(u_p, v_p) @ axis, np.einsum("...i,...i->...", u_p, v_p))
 
 
 def _mv(R: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -166,16 +160,28 @@ def _home(spec: RobotSpec):
     return hit[1], hit[2]
 
 
-def solve_batch(robot, ind: np.ndarray, *, fallback: bool = True, lanes: bool = False,
-                links: bool = True) -> BatchPoses:
+#: what :func:`solve_batch` builds per limb (its ``limbs`` keyword)
+LIMBS = ("none", "joints", "all")
+
+
+def solve_batch(robot, ind: np.ndarray, *, fallback: bool = True, limbs: str = "all",
+                reuse: bool = False) -> BatchPoses:
     """Solve the loop closure of N poses given their independent coordinates ``ind``
     (N, n_ind) in ``robot.pose_spec.independent`` order (SI). See the module doc.
 
-    ``lanes``: skip the per-limb stacked states (``limbs`` is then empty, ``stroke`` None;
-    the kernel's frames are in ``frames``) for callers that need the solution only.
-    ``links`` False: the limbs' link fields (``link_start``, ``link_end``, ``R_link``) are None,
-    for callers that read only the joints' frames (a robot with a telescopic joint always gets
-    them: its stroke check reads them)."""
+    ``limbs``: ``"all"`` the per-limb states :class:`BatchLimb` with every field; ``"joints"``
+    without the link fields (``link_start``, ``link_end``, ``R_link`` None), for callers that
+    read only the joints' frames (a robot with a telescopic joint still gets them: its stroke
+    check reads them); ``"none"`` no limb states (``limbs`` empty, ``stroke`` None) for callers
+    that need the solution only. The kernel's frames are in ``frames`` in every case.
+
+    ``reuse``: the frames (and the limbs' views of them) in arrays this thread keeps and
+    overwrites at its next ``solve_batch(..., reuse=True)``: for a caller that keeps nothing
+    of the result past that call (the sweep's chunks), saving the page faults of fresh
+    arrays of a few MB per chunk."""
+    if limbs not in LIMBS:
+        raise ModelError(f"solve_batch: limbs must be one of {list(LIMBS)}, got {limbs!r}", path="limbs",
+                         expected=" or ".join(LIMBS), got=repr(limbs))
     spec = compile_robot(robot)
     ks = kernel_spec(spec)
     ind = np.ascontiguousarray(np.asarray(ind, dtype=float).reshape(-1, len(spec.ind_index)))
@@ -186,7 +192,8 @@ def solve_batch(robot, ind: np.ndarray, *, fallback: bool = True, lanes: bool = 
     ind_safe = np.where(finite[:, None], ind, home_ind)
     x[:, :spec.n_dep] = _kernel.dependent_guess(ks, ind_safe)
     x[~finite] = home_x
-    x, _, f, _, fr = _kernel.newton(ks, ind_safe, x, MAX_NEWTON, with_frames=True)
+    x, _, f, _, fr = _kernel.newton(ks, ind_safe, x, MAX_NEWTON, with_frames=True, limb_frames=True,
+                                    reuse=reuse)
     bad = np.flatnonzero(~(f <= ACCEPT) & finite)
     changed = bad  # the poses whose x the retries below may change
     messages: dict = {}
@@ -216,19 +223,19 @@ def solve_batch(robot, ind: np.ndarray, *, fallback: bool = True, lanes: bool = 
     for i in np.flatnonzero(~reached):
         messages.setdefault(int(i), "pose out of reach: the loops do not close")
     if changed.size:
-        fr.put(changed, _kernel.frames(ks, ind_safe[changed], x[changed]))
+        fr.put(changed, _kernel.frames(ks, ind_safe[changed], x[changed], limb_frames=True))
     p, R, c6 = fr.p, fr.R, fr.coords
     p_ref = p + _mv(R, np.asarray(robot.platform.reference_point, float))
-    if lanes:
+    if limbs == "none":
         return BatchPoses(spec=spec, ind=ind, coords=c6, x=x, p_platform=p, R_platform=R, p_ref=p_ref,
                           reached=reached, residual=f, rcond=fr.rcond, limbs=[], messages=messages,
                           frames=fr)
-    links = links or any(telescopic_joints(ls.limb) for ls in spec.limbs)
-    limbs = [_limb_state(ls, fr, ks.joint_range[i], x[:, ls.x_offset:ls.x_offset + ls.n_vars], p, R, links)
-             for i, ls in enumerate(spec.limbs)]
-    stroke = _stroke_check(spec, limbs, reached, messages)
+    links = limbs == "all" or any(telescopic_joints(ls.limb) for ls in spec.limbs)
+    states = [_limb_state(ls, fr, i, ks.joint_range[i], x[:, ls.x_offset:ls.x_offset + ls.n_vars], links)
+              for i, ls in enumerate(spec.limbs)]
+    stroke = _stroke_check(spec, states, reached, messages)
     return BatchPoses(spec=spec, ind=ind, coords=c6, x=x, p_platform=p, R_platform=R, p_ref=p_ref,
-                      reached=reached, residual=f, rcond=fr.rcond, limbs=limbs, messages=messages,
+                      reached=reached, residual=f, rcond=fr.rcond, limbs=states, messages=messages,
                       stroke=stroke, frames=fr)
 
 
@@ -272,14 +279,6 @@ def _rcond_frobenius(J: np.ndarray) -> np.ndarray:
 
 # ---------------------------------------------------------------------------- joint/link state
 
-def _closing_mid(js, R_par: np.ndarray, R_A: np.ndarray) -> np.ndarray:
-    if js.type != "U":
-        return R_A
-    M = np.swapaxes(R_par, -1, -2) @ R_A
-    q1 = _signed_angle_b(js.axis, np.broadcast_to(js.axis2, (M.shape[0], 3)), M @ js.axis2)
-    return R_par @ rodrigues(js.axis, q1)
-
-
 def _element_frame_b(start, end, R_child, y_axis):
     x = end - start
     L = np.linalg.norm(x, axis=-1)
@@ -294,27 +293,15 @@ def _element_frame_b(start, end, R_child, y_axis):
     return np.where((L > 1e-12)[:, None, None], out, R_child)
 
 
-def _limb_state(ls: LimbSpec, fr, rows: tuple, q: np.ndarray, p: np.ndarray, R: np.ndarray,
-                links: bool = True) -> BatchLimb:
-    """The limb's stacked state from the kernel's frames ``fr`` (its joints ``rows`` =
-    [start, stop) of the flattened joints), joint variables q and the platform frame;
-    ``links`` False: without the link fields (None)."""
+def _limb_state(ls: LimbSpec, fr, i: int, rows: tuple, q: np.ndarray, links: bool = True) -> BatchLimb:
+    """Limb ``i``'s stacked state from the kernel's limb frames ``fr``
+    (:class:`pkm_ked.kinematics.kernel.KernelFrames` with ``limb_frames``; the limb's joints
+    ``rows`` = [start, stop) of the flattened joints) and its joint variables q; ``links``
+    False: without the link fields (None). The frames are views of the kernel's arrays."""
     a, b = rows
-    # the parent frames are read only (views of the kernel's); the child and middle frames
-    # of the closing joint are replaced below (copies)
-    pp, pc = fr.p_parent[:, a:b], fr.p_child[:, a:b].copy()
-    Rp, Rc, Rm = fr.R_parent[:, a:b], fr.R_child[:, a:b].copy(), fr.R_mid[:, a:b].copy()
-    R_A = R @ ls.R_po
-    p_A = p + _mv(R, ls.p_po)
+    pp, pc = fr.p_parent[:, a:b], fr.p_child[:, a:b]
+    Rc = fr.R_child[:, a:b]
     last = len(ls.joints) - 1
-    for k in telescopic_joints(ls.limb):
-        pc[:, k] = pp[:, k]  # a telescopic joint's centre is its gland (see kinematics.telescopic)
-    js = ls.closing
-    pc[:, last], Rc[:, last] = p_A, R_A
-    Rm[:, last] = _closing_mid(js, Rp[:, last], R_A)
-    k_l = limb_frame_index(ls.limb)
-    R_spring, R_spring_rot = zip(*(spring_rotations(jsk.joint, Rp[:, k], Rc[:, k], Rm[:, k], Rc[:, k_l])
-                                   for k, jsk in enumerate(ls.joints)))
     starts, ends, Rl = [], [], []
     for k, link in enumerate(ls.limb.links if links else ()):
         start = pc[:, k]
@@ -326,15 +313,33 @@ def _limb_state(ls: LimbSpec, fr, rows: tuple, q: np.ndarray, p: np.ndarray, R: 
         else:
             Rl.append(Rc[:, k])
     st = lambda a: np.ascontiguousarray(np.stack(a, axis=1))  # noqa: E731
-    N = p.shape[0]
-    Rs = st(R_spring)
-    Rs_rot = Rs if all(a is b for a, b in zip(R_spring, R_spring_rot)) else st(R_spring_rot)
-    return BatchLimb(name=ls.name, p_parent=pp, p_child=pc, R_parent=Rp, R_child=Rc,
-                     R_mid=Rm, R_spring=Rs, R_spring_rot=Rs_rot, q=q.copy(),
+    N = pp.shape[0]
+    return BatchLimb(name=ls.name, p_parent=pp, p_child=pc, R_parent=fr.R_parent[:, a:b], R_child=Rc,
+                     R_mid=fr.R_mid[:, a:b], R_spring=fr.R_spring[:, a:b], R_spring_rot=fr.R_spring_rot[:, a:b],
+                     q=q.copy(),
                      link_start=(st(starts) if starts else np.zeros((N, 0, 3))) if links else None,
                      link_end=(st(ends) if ends else np.zeros((N, 0, 3))) if links else None,
                      R_link=(st(Rl) if Rl else np.zeros((N, 0, 3, 3))) if links else None,
-                     R_limb=Rc[:, k_l].copy())
+                     R_limb=fr.R_limb[:, i])
+
+
+def stacked_joint_frames(bp: BatchPoses, order: list, springs: bool = True) -> tuple:
+    """(R_limb (N, n, 3, 3), B (N, n, 3), R_spring, R_spring_rot (N, n_joints, 3, 3)) of the
+    limbs ``order`` (their indices; the joints in limb order): the kernel's arrays themselves
+    when ``order`` is every limb in the robot's order and ``bp`` was solved here, else stacked
+    copies. ``springs`` False: the spring frames (N, 0, 3, 3)."""
+    fr = bp.frames
+    if fr is not None and getattr(fr, "limb_frames", False) and list(order) == list(range(len(bp.limbs))):
+        RL, B, RS, RSR = fr.R_limb, fr.B, fr.R_spring, fr.R_spring_rot
+    else:
+        ls = [bp.limbs[k] for k in order]
+        RL = np.stack([bl.R_limb for bl in ls], axis=1)
+        B = np.stack([bl.p_child[:, -1] for bl in ls], axis=1)
+        RS = np.concatenate([bl.R_spring for bl in ls], axis=1) if springs else None
+        RSR = np.concatenate([bl.R_spring_rot for bl in ls], axis=1) if springs else None
+    if not springs:
+        RS = RSR = np.zeros((bp.n, 0, 3, 3))
+    return RL, B, RS, RSR
 
 
 def pose_from_batch(robot, bp: BatchPoses, i: int):

@@ -47,7 +47,7 @@ from ...kinematics.telescopic import telescopic_joints
 from ...model.robot import DIRECTIONS, RigidLink
 from ...model.pose import JointState, LimbState, LinkState
 from ...tolerances import tolerances as _tol
-from .batch_kinematics import BatchLimb, BatchPoses, hat_b, solve_batch
+from .batch_kinematics import BatchLimb, BatchPoses, hat_b, solve_batch, stacked_joint_frames
 from .batch_limbs import FIELDS, LimbCondensed, condense_limb, same_condensed
 from .limits import mark_joint_limits
 
@@ -450,7 +450,7 @@ def _platform(plan: SweepPlan, bp: BatchPoses, cond: list, status: np.ndarray):
     parts = [robot.platform] + list(robot.payloads)
     reactions = "reactions" in plan.outputs
     nj = len(plan.joint_keys) if reactions else 0
-    none = np.zeros((N, 0, 3, 3))  # the spring frames without reactions: not read
+    frames = stacked_joint_frames(bp, [lp.index for lp in plan.limbs], springs=reactions)
     keep_P = "frequencies" in plan.outputs
     K, u, P = np.empty((N, 6, 6)), np.empty((N, 6)), np.empty((N if keep_P else 0, len(limbs), 6, 6))
     rb, rj, amb = np.empty((N, nj, 6)), np.empty((N, nj, 6)), np.empty(N, np.bool_)
@@ -461,10 +461,7 @@ def _platform(plan: SweepPlan, bp: BatchPoses, cond: list, status: np.ndarray):
     copy = lambda a: np.array(a, float)  # noqa: E731
     platform_solve(st, copy(bp.p_ref), copy(bp.R_platform), copy(bp.p_platform), copy([p.mass for p in parts]),
                    copy([p.center_of_mass for p in parts]).reshape(-1, 3),
-                   np.stack([bl.R_limb for bl in limbs], axis=1), np.stack([bl.p_child[:, -1] for bl in limbs], axis=1),
-                   copy(plan.gravity), *tables,
-                   np.concatenate([bl.R_spring for bl in limbs] if reactions else [none], axis=1),
-                   np.concatenate([bl.R_spring_rot for bl in limbs] if reactions else [none], axis=1),
+                   *frames[:2], copy(plan.gravity), *tables, *frames[2:],
                    float(_tol.zero_eigenvalue_rel), reactions, keep_P, K, u, P, rb, rj, amb)
     amb = np.flatnonzero(amb)
     if amb.size:  # between the two LDL^T bounds: the eigenvalue test itself decides
@@ -578,8 +575,9 @@ def solve_chunk(plan: SweepPlan, ind: np.ndarray) -> dict:
     (N, 6), ``stiffness`` (N, 6, 6), ``reaction_base`` / ``reaction_joint`` (N, n_joints, 6),
     ``frequencies`` (N, n_modes) — those asked for in ``plan.outputs``."""
     # the links' states only where a limb is rebuilt per pose (the condense-once limbs and the
-    # platform read the joints' frames alone)
-    bp = solve_batch(plan.robot, ind, links=not all(lp.invariant for lp in plan.limbs))
+    # platform read the joints' frames alone); the chunk's outputs keep nothing of bp's frames
+    bp = solve_batch(plan.robot, ind, limbs="joints" if all(lp.invariant for lp in plan.limbs) else "all",
+                     reuse=True)
     status = np.where(bp.reached, 0, 1).astype(np.int8)
     status[(status == 0) & ~(bp.rcond >= _tol.singular_rcond)] = 2
     if bp.stroke is not None:

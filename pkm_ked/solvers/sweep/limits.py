@@ -25,7 +25,9 @@ def _signed_angle(axis: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 
 def _values(bp) -> dict:
-    """{(limb index, joint index): (q (N, n_vars), R_rel (N, 3, 3))} of the joints with limits."""
+    """{(limb index, joint index): (q (N, n_vars), R_rel (N, 3, 3) or None)} of the joints with
+    limits; R_rel = R_parent^T R_child where a check reads it (a cone angle of a joint other
+    than a U; a closing joint's angles), else None."""
     spec = bp.spec
     N = bp.n
     ks = kernel_spec(spec)
@@ -43,7 +45,8 @@ def _values(bp) -> dict:
             if not j.limits and j.cone is None:
                 continue
             if js.closing:
-                R_child = bp.R_platform @ ls.R_po
+                # the kernel's limb frames hold the platform attachment frame (R_P R_po)
+                R_child = Rc[k] if getattr(fr, "limb_frames", False) else bp.R_platform @ ls.R_po
                 M = np.swapaxes(Rp[k], -1, -2) @ R_child
                 if js.type == "U":
                     a1, a2 = js.axis, js.axis2
@@ -57,7 +60,7 @@ def _values(bp) -> dict:
                     qj = np.zeros((N, 0))
             else:
                 qj = q[:, js.offset:js.offset + js.n_vars]
-                M = np.swapaxes(Rp[k], -1, -2) @ Rc[k]
+                M = np.swapaxes(Rp[k], -1, -2) @ Rc[k] if j.cone is not None and js.type != "U" else None
             out[(li, k)] = (qj, M)
     return out
 

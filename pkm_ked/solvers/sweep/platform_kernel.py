@@ -24,14 +24,27 @@ same bits in any chunk. The condensed data of a limb are rows of stacked tables:
 row for pose i is ``row0[l] + step[l] * i`` (``step`` 0: one row for every pose, a
 pose-invariant limb; 1: one row per pose, a re-condensed limb); joint k's is
 ``jrow0[l] + step[l] * i * n_l + k``.
+
+``PKM_KED_JIT=0`` in the environment (read at import) runs the same source as plain Python
+(slow; the reference for the compiled code, tests/test_sweep_platform.py).
 """
 
 from __future__ import annotations
 
-import numpy as np
-from numba import njit
+import os
 
-__all__ = ["platform_solve"]
+import numpy as np
+
+__all__ = ["platform_solve", "JIT"]
+
+#: whether the kernel is compiled (numba), else plain Python (``PKM_KED_JIT=0``)
+JIT = os.environ.get("PKM_KED_JIT", "1") != "0"
+
+if JIT:
+    from numba import njit
+else:
+    def njit(**_options):
+        return lambda f: f
 
 
 @njit(cache=True, error_model="numpy")
