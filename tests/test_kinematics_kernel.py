@@ -181,3 +181,61 @@ def test_newton_converges_to_closure():
         ev = evaluate(spec, coords6(spec, ind[n], x[n]), x[n, spec.n_dep:], jac=False)
         assert np.max(np.abs(ev.F)) <= 1e-14
         assert np.allclose(x[n], bp.x[n], rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("path", ROBOTS, ids=[p.stem for p in ROBOTS])
+def test_limb_frames_equal_the_single_pose_states(path):
+    """The kernel's limb frames (solve_batch's limb states: closing joints at the platform
+    attachment, telescopic centres at the gland, spring and limb frames, closing centres)
+    against the single-pose states of pkm_ked.kinematics.state (solve_pose) at the same
+    unknowns, every bundled robot."""
+    from pkm_ked.kinematics import solve_pose
+
+    robot = load_robot(str(path))
+    ind = random_ind(robot, 12, 8)
+    bp = solve_batch(robot, ind)
+    fr = bp.frames
+    assert fr.limb_frames
+    names = [c.name for c in robot.pose_spec.independent]
+    checked = 0
+    for i in np.flatnonzero(bp.reached)[:6]:
+        pose = solve_pose(robot, dict(zip(names, ind[i])), check_range=False, check_stroke=False)
+        assert np.allclose(pose_x(bp.spec, pose), bp.x[i], rtol=0, atol=1e-9)  # the same branch
+        for k, (ls, bl) in enumerate(zip(pose.limbs, bp.limbs)):
+            for j, js in enumerate(ls.joints):
+                for want, got in ((js.p_base, bl.p_child[i, j]), (js.R_base_parent, bl.R_parent[i, j]),
+                                  (js.R_base_child, bl.R_child[i, j]), (js.R_base_spring, bl.R_spring[i, j]),
+                                  (js.R_base_spring_rot, bl.R_spring_rot[i, j])):
+                    assert np.allclose(want, got, rtol=0, atol=1e-9), (path.stem, k, j)
+            assert np.allclose(ls.R_base_limb, bl.R_limb[i], rtol=0, atol=1e-9)
+            assert np.array_equal(fr.B[i, k], bl.p_child[i, -1]) and np.array_equal(fr.R_limb[i, k], bl.R_limb[i])
+        checked += 1
+    assert checked >= 3
+
+
+def pose_x(spec, pose):
+    from pkm_ked.kinematics.solve import _x_from_pose
+
+    return _x_from_pose(spec, pose)
+
+
+def test_reused_frames_equal_fresh_ones_and_limbs_keyword():
+    """solve_batch(reuse=True) gives the numbers of fresh arrays (its arrays are overwritten by
+    the next such call, as documented); an unknown ``limbs`` is a ModelError."""
+    from pkm_ked.errors import ModelError
+
+    robot = load_robot(str(ROBOTS[0].parent / "sprint_z3.yaml"))
+    ind = random_ind(robot, 50, 2)
+    fresh = solve_batch(robot, ind, limbs="joints")
+    a = solve_batch(robot, ind, limbs="joints", reuse=True)
+    for name in ("p_child", "R_child", "R_spring", "R_spring_rot", "R_limb"):
+        assert np.array_equal(getattr(a.limbs[1], name), getattr(fresh.limbs[1], name)), name
+    assert np.array_equal(a.rcond, fresh.rcond) and np.array_equal(a.coords, fresh.coords)
+    b = solve_batch(robot, ind[::-1], limbs="joints", reuse=True)
+    assert np.shares_memory(a.frames.R_child, b.frames.R_child)  # the same thread's arrays
+    assert np.array_equal(b.limbs[0].R_spring, fresh.limbs[0].R_spring[::-1])
+    none = solve_batch(robot, ind, limbs="none")
+    assert none.limbs == [] and np.array_equal(none.x, fresh.x)
+    assert fresh.limbs[0].link_start is None and solve_batch(robot, ind[:2]).limbs[0].link_start is not None
+    with pytest.raises(ModelError):
+        solve_batch(robot, ind, limbs="links")

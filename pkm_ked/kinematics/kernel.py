@@ -596,12 +596,16 @@ def _residuals_kernel(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, 
 
 
 @_jit
-def _to_limb(lint, R_po, p_po, jint, ax1, ax2, sint, c6, pp, pc, Rp, Rc, Rm, V, S):
-    """The limb frames in place of the chain ends (as the sweep's limb states): a closing
-    joint's child frame and centre the platform attachment (R_A = R_P R_po, p_A = p + R_P
-    p_po; S[4] the platform rotation), its middle frame (a U: the parent frame turned by the
-    first angle, q1 = signed_angle(axis, axis2, (Rp^T R_A) axis2), as state.closing_q; else
-    R_A); a telescopic joint's centre its gland (its parent frame's origin)."""
+def _limb_out(n, lint, R_po, p_po, jint, ax1, ax2, sint, kl, c6, pp, pc, Rp, Rc, Rm, V, S, wS, wR, RS, RSR,
+              RL, BB):
+    """The limb frames in place of the chain ends in the scratch frames (as the sweep's limb
+    states): a closing joint's child frame and centre the platform attachment (R_A = R_P R_po,
+    p_A = p + R_P p_po; S[4] the platform rotation), its middle frame (a U: the parent frame
+    turned by the first angle, q1 = signed_angle(axis, axis2, (Rp^T R_A) axis2), as
+    state.closing_q; else R_A); a telescopic joint's centre its gland (its parent frame's
+    origin). Then pose n's spring frames RS, RSR (n_joints, 3, 3; those not aliased: ``wS``,
+    ``wR``), limb frames RL (n_limbs, 3, 3) and closing joint centres BB (n_limbs, 3). One
+    function: each compiled function adds to the cold compile."""
     for li in range(lint.shape[0]):
         j0, j1 = lint[li, 0], lint[li, 1]
         je = j1 - 1
@@ -629,13 +633,6 @@ def _to_limb(lint, R_po, p_po, jint, ax1, ax2, sint, c6, pp, pc, Rp, Rc, Rm, V, 
         q1 = math.atan2(cr, u0 * v0 + u1 * v1 + u2 * v2)
         _rot_axis(ax1, je, q1, S, 0)
         _mm(Rp, je, S, 0, Rm, je)
-
-
-@_jit
-def _emit_limb(n, lint, sint, kl, pc, Rp, Rc, Rm, wS, wR, RS, RSR, RL, BB):
-    """Pose n's spring frames RS, RSR (n_joints, 3, 3; those not aliased: ``wS``, ``wR``), limb
-    frames RL (n_limbs, 3, 3) and closing joint centres BB (n_limbs, 3) from the limb frames
-    (:func:`_to_limb`)."""
     for li in range(lint.shape[0]):
         j0, j1 = lint[li, 0], lint[li, 1]
         k = kl[li]
@@ -706,7 +703,7 @@ def _newton_kernel(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, p_p
     """Newton per pose (see the module doc); with ``emit`` the outputs of :func:`_emit` at the
     last iterate (from the evaluation that accepted it, or a fresh one after a stall), and
     with ``lflags`` [limb frames, write RM, write RS, write RSR] [0] set the limb frames
-    (:func:`_to_limb`, :func:`_emit_limb`)."""
+    (:func:`_limb_out`)."""
     n_x, n_res = dims[3], dims[4]
     nJ = jint.shape[0]
     pp, pc = np.empty((nJ, 3)), np.empty((nJ, 3))
@@ -772,32 +769,10 @@ def _newton_kernel(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, p_p
         n_out[n] = k
         if emit:
             if lflags[0]:
-                _to_limb(lint, R_po, p_po, jint, ax1, ax2, sint, c6, pp, pc, Rp, Rc, Rm, V, S)
-                _emit_limb(n, lint, sint, kl, pc, Rp, Rc, Rm, lflags[2], lflags[3], RS, RSR, RL, BB)
+                _limb_out(n, lint, R_po, p_po, jint, ax1, ax2, sint, kl, c6, pp, pc, Rp, Rc, Rm, V, S,
+                          lflags[2], lflags[3], RS, RSR, RL, BB)
             _emit(n, F, J, pp, pc, Rp, Rc, Rm, c6, S, A, piv, B, PP, PC, RP, RC, RM, C6, RPL, FF, RCOND,
                   lflags[1])
-
-
-@_jit
-def _frames_kernel(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, p_po, E_perp,
-                   jint, R_or, p_or, ax1, ax2, IND, X, PP, PC, RP, RC, RM, C6, RPL, FF, RCOND,
-                   sint, kl, lflags, RS, RSR, RL, BB):
-    n_x, n_res = dims[3], dims[4]
-    nJ = jint.shape[0]
-    pp, pc = np.empty((nJ, 3)), np.empty((nJ, 3))
-    Rp, Rc, Rm = np.empty((nJ, 3, 3)), np.empty((nJ, 3, 3)), np.empty((nJ, 3, 3))
-    c6, V, S = np.empty(6), np.empty((5, 3)), np.zeros((6, 3, 3))
-    F, J = np.empty(n_res), np.empty((n_res, n_x))
-    A = np.empty((n_x, n_x))
-    piv = np.empty(n_x, np.int64)
-    B = np.empty((n_x, n_x))
-    for n in range(IND.shape[0]):
-        _eval(dims, ind_index, dep_index, lint, R_mount, p_mount, R_po, p_po, E_perp, jint, R_or,
-              p_or, ax1, ax2, IND[n], X[n], True, F, J, pp, pc, Rp, Rc, Rm, c6, V, S)
-        if lflags[0]:
-            _to_limb(lint, R_po, p_po, jint, ax1, ax2, sint, c6, pp, pc, Rp, Rc, Rm, V, S)
-            _emit_limb(n, lint, sint, kl, pc, Rp, Rc, Rm, lflags[2], lflags[3], RS, RSR, RL, BB)
-        _emit(n, F, J, pp, pc, Rp, Rc, Rm, c6, S, A, piv, B, PP, PC, RP, RC, RM, C6, RPL, FF, RCOND, lflags[1])
 
 
 @_jit
@@ -1030,10 +1005,13 @@ def _out_args(ks: KernelSpec, out: KernelFrames) -> tuple:
 def frames(ks: KernelSpec, ind, x, limb_frames: bool = False) -> KernelFrames:
     """Frames, residuals and rcond (1 / (|J|_F |J^-1|_F)) at ``ind`` (N, n_ind), ``x`` (N, n_x);
     ``limb_frames``: the limb frames (see :class:`KernelFrames`)."""
+    # the Newton kernel with no step: one evaluation at x and its outputs (one compiled kernel
+    # for both)
     spec = ks.spec
     ind, x = _batch(ind, len(spec.ind_index)), _batch(x, spec.n_x)
-    out = _frames_out(ks, ind.shape[0], limb_frames)
-    _frames_kernel(*ks.args, ind, x, *_out_args(ks, out))
+    N = ind.shape[0]
+    out = _frames_out(ks, N, limb_frames)
+    _newton_kernel(*ks.args, ind, x, 0, 0.0, np.empty(N), np.empty(N, np.int64), True, *_out_args(ks, out))
     out.p = out.coords[:, :3].copy()
     return out
 
