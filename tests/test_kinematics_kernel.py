@@ -234,6 +234,10 @@ def test_reused_frames_equal_fresh_ones_and_limbs_keyword():
     b = solve_batch(robot, ind[::-1], limbs="joints", reuse=True)
     assert np.shares_memory(a.frames.R_child, b.frames.R_child)  # the same thread's arrays
     assert np.array_equal(b.limbs[0].R_spring, fresh.limbs[0].R_spring[::-1])
+    other = load_robot(str(ROBOTS[0].parent / "hexapod_6ups.yaml"))  # another robot: other arrays
+    ind_o = random_ind(other, 20, 4)
+    c = solve_batch(other, ind_o, limbs="joints", reuse=True)
+    assert np.array_equal(c.limbs[5].R_spring, solve_batch(other, ind_o, limbs="joints").limbs[5].R_spring)
     none = solve_batch(robot, ind, limbs="none")
     assert none.limbs == [] and np.array_equal(none.x, fresh.x)
     assert fresh.limbs[0].link_start is None and solve_batch(robot, ind[:2]).limbs[0].link_start is not None

@@ -941,8 +941,9 @@ _NONE3 = np.zeros((1, 1, 3))
 
 
 class _Buffers(threading.local):
-    """This thread's output arrays of :func:`newton` / :func:`frames` with ``reuse``: the
-    arrays of the last KernelSpec and output kind, grown to the largest batch asked for.
+    """This thread's output arrays of :func:`newton` with ``reuse``: the arrays of the last
+    KernelSpec (``key`` = (spec, limb_frames)) and output kind, grown to the largest batch
+    asked for (about 3.5 kB a pose for the Sprint Z3's nine joints).
     Fresh arrays of a few MB per chunk cost more in page faults (the kernel writes every
     page once) than the kernel spends filling them."""
 
@@ -962,14 +963,14 @@ def _frames_out(ks: KernelSpec, N: int, limb_frames: bool = False, reuse: bool =
     nJ, nL, n_res = ks.n_joints, len(ks.spec.limbs), ks.spec.n_res
     al = ks.alias if limb_frames else {}
     if reuse:
-        key = (id(ks), limb_frames)
-        if _BUFFERS.key != key:
-            _BUFFERS.key, _BUFFERS.arrays = key, {}
+        key = _BUFFERS.key
+        if key is None or key[0] is not ks or key[1] != limb_frames:
+            _BUFFERS.key, _BUFFERS.arrays = (ks, limb_frames), {}
         pool = _BUFFERS.arrays
 
         def empty(name, shape):  # the first N rows of this thread's array (C-contiguous)
             a = pool.get(name)
-            if a is None or a.shape[0] < shape[0]:
+            if a is None or a.shape[0] < shape[0] or a.shape[1:] != shape[1:]:
                 a = pool[name] = np.empty(shape)
             return a[:shape[0]]
     else:
