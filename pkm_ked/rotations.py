@@ -217,11 +217,13 @@ def log_so3(R: np.ndarray) -> np.ndarray:
 
     Accurate near 0 (first-order series) and near pi (from the symmetric part)."""
     R = np.asarray(R, dtype=float)
-    c = 0.5 * (np.trace(R) - 1.0)
+    # the trace, norm and arctan2 written out on floats (the same values: np.trace sums the
+    # diagonal in order, the norm is the square root of v . v)
+    c = 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)
     c = min(1.0, max(-1.0, c))
     v = 0.5 * np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-    s = float(np.linalg.norm(v))
-    t = float(np.arctan2(s, c))
+    s = math.sqrt(float(v @ v))
+    t = math.atan2(s, c)
     if t < 1e-6:
         return v * (1.0 + t**2 / 6.0)
     if t < np.pi - 1e-6:

@@ -90,12 +90,6 @@ def closing_q(js: JointSpec, R_parent: np.ndarray, R_child: np.ndarray) -> tuple
     return np.zeros(0), R_child
 
 
-def _wrap_q(js: JointSpec, q: np.ndarray) -> np.ndarray:
-    if js.type in ("R", "U"):
-        return (q + np.pi) % (2.0 * np.pi) - np.pi
-    return q.copy()
-
-
 @dataclass(frozen=True)
 class PoseArrays:
     """A pose's joint and link states stacked, limb after limb (read-only; the states' fields
@@ -134,6 +128,8 @@ class _StatePlan:
     limb_of: np.ndarray      # (nj,) each joint's limb
     frame_joint: np.ndarray  # (n_limbs,) the limb frame's joint (global index)
     closing: tuple           # global index of each limb's closing joint
+    chain_vars: tuple        # (global joint index, (offset in x, n)) of the chain joints
+    wrapped: np.ndarray      # indices in x of the R and U joints' variables
     link_start: np.ndarray   # (nl,) joint whose centre a link starts at
     link_end: np.ndarray     # (nl,) joint at whose centre (or frame origin) it ends
     end_centre: np.ndarray   # (nl,) the link ends at that joint's centre (else its frame origin)
@@ -143,7 +139,7 @@ class _StatePlan:
 
 
 def _state_plan(spec) -> _StatePlan:
-    jr, lr, gland, limb_of, fj, closing = [], [], [], [], [], []
+    jr, lr, gland, limb_of, fj, closing, chain_vars, wrapped = [], [], [], [], [], [], [], []
     l_start, l_end, centre, elastic, rigid, tele = [], [], [], [], [], []
     j0 = n0 = 0
     for li, ls in enumerate(spec.limbs):
@@ -159,6 +155,11 @@ def _state_plan(spec) -> _StatePlan:
             limb_of.append(li)
             if js.closing:
                 closing.append(j0 + k)
+            else:
+                o = ls.x_offset + js.offset
+                chain_vars.append((j0 + k, (o, js.n_vars)))
+                if js.type in ("R", "U"):
+                    wrapped += range(o, o + js.n_vars)
         links = ls.limb.links
         lr.append((n0, n0 + len(links)))
         for k, link in enumerate(links):
@@ -173,7 +174,8 @@ def _state_plan(spec) -> _StatePlan:
         n0 += len(links)
     return _StatePlan(joint_range=tuple(jr), link_range=tuple(lr), gland=np.array(gland, bool),
                       limb_of=np.array(limb_of, int),
-                      frame_joint=np.array(fj, int), closing=tuple(closing),
+                      frame_joint=np.array(fj, int), closing=tuple(closing), chain_vars=tuple(chain_vars),
+                      wrapped=np.array(wrapped, int),
                       link_start=np.array(l_start, int), link_end=np.array(l_end, int),
                       end_centre=np.array(centre, bool), elastic=tuple(elastic), rigid=np.array(rigid, bool),
                       telescopic=tuple(tele))
@@ -206,10 +208,11 @@ def limb_states(spec, x: np.ndarray, frames, p: np.ndarray, R: np.ndarray,
         qj, R_mid = closing_q(ls.closing, Rp[j], R_A)
         Rc[j], Rm[j], Pc[j] = R_A, R_mid, p_A
         qs[j] = np.asarray(qj, float)
-    for ls, (a, b) in zip(spec.limbs, plan.joint_range):
-        for k, js in enumerate(ls.joints):
-            if not js.closing:
-                qs[a + k] = _wrap_q(js, x[ls.x_offset + js.offset:ls.x_offset + js.offset + js.n_vars])
+    # the chain joints' variables, R and U angles wrapped to [-pi, pi), all at once
+    xq = np.array(x, float)
+    xq[plan.wrapped] = (xq[plan.wrapped] + np.pi) % (2.0 * np.pi) - np.pi
+    for j, (o, n) in plan.chain_vars:
+        qs[j] = xq[o:o + n]
     P = np.where(plan.gland[:, None], Pp, Pc)
     R_limb = Rc[plan.frame_joint]
     joints = [js.joint for ls in spec.limbs for js in ls.joints]

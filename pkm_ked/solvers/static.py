@@ -127,17 +127,16 @@ def _balance(lay, tab, W: np.ndarray, applied: np.ndarray) -> np.ndarray:
     """Every body's out-of-balance wrench (nb, 6) about its origin: ``applied`` (nb, 6) plus
     the joints' wrenches ``W`` (nj, 6) (parent on child, base frame, at the joint centres)
     on their children less those on their parents."""
-    res = applied.copy()
     o = lay.origins
-    f = W[:, :3]
-    on_child = W.copy()
-    on_child[:, 3:] += cross_rows(tab.p - o[tab.child], f)
-    has = tab.parent >= 0
-    on_parent = W[has].copy()
-    on_parent[:, 3:] += cross_rows(tab.p[has] - o[tab.parent[has]], f[has])
-    np.add.at(res, tab.child, on_child)
-    np.subtract.at(res, tab.parent[has], on_parent)
-    return res
+    nb = o.shape[0]
+    # each joint's wrench moved to its child's origin and to its parent's (ground: none),
+    # summed per body by the incidence matrices (nb, nj)
+    on = np.concatenate([W, W])
+    arms = np.concatenate([tab.p - o[tab.child], tab.p - o[np.maximum(tab.parent, 0)]])
+    on[:, 3:] += cross_rows(arms, on[:, :3])
+    bodies = np.arange(nb)[:, None]
+    inc = np.concatenate([bodies == tab.child[None, :], -1.0 * (bodies == tab.parent[None, :])], axis=1)
+    return applied + inc @ on
 
 
 def _residuals(lay, res: np.ndarray) -> dict:
@@ -203,11 +202,14 @@ def static_result(asm, u: np.ndarray, lam: np.ndarray, F: np.ndarray) -> StaticR
     mres = math.sqrt(float(res[ip, 3:] @ res[ip, 3:]))
     eq = max(fres, mres / RESIDUAL_LENGTH_M)
     applied = applied_all[ip].copy()
+    # the force and moment norms of every reaction and every body's residual at once
+    nj = base.shape[0]
+    norms = _norms(np.concatenate([base, res]).reshape(-1, 3)).reshape(-1, 2)
+    per = np.maximum(norms[:, 0], norms[:, 1] / RESIDUAL_LENGTH_M)
     scale = max(math.sqrt(float(applied[:3] @ applied[:3])),
                 math.sqrt(float(applied[3:] @ applied[3:])) / RESIDUAL_LENGTH_M,
-                float(np.max(np.maximum(_norms(base[:, :3]), _norms(base[:, 3:]) / RESIDUAL_LENGTH_M), initial=0.0)),
-                float(np.max(np.abs(F), initial=0.0)))
-    worst = float(np.max(np.maximum(_norms(res[:, :3]), _norms(res[:, 3:]) / RESIDUAL_LENGTH_M), initial=0.0))
+                float(np.max(per[:nj], initial=0.0)), float(np.max(np.abs(F), initial=0.0)))
+    worst = float(np.max(per[nj:], initial=0.0))
     if not (math.isfinite(fres) and math.isfinite(mres) and math.isfinite(worst) and np.isfinite(u).all()
             and np.isfinite(lam).all()):
         raise SolverError("the static solution is not finite; check the robot's springs and "
