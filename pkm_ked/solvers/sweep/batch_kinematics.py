@@ -132,7 +132,8 @@ class BatchPoses:
     messages: dict
     #: (N,) True where a telescopic joint is outside its stroke (None: not checked, no limbs)
     stroke: np.ndarray | None = None
-    #: the kernel's frames at the solution (:class:`pkm_ked.kinematics.kernel.KernelFrames`)
+    #: the kernel's frames at the solution (:class:`pkm_ked.kinematics.kernel.KernelFrames`,
+    #: ``limb_frames``: the limbs' fields are views of its arrays)
     frames: object = None
 
     @property
