@@ -95,10 +95,11 @@ def test_positive_definite_test_equals_the_eigenvalue_test(monkeypatch):
             assert np.all(np.isnan(out[k][~expect])) and not np.any(np.isnan(out[k][expect])), k
 
 
-def test_pure_python_platform_kernel_gives_the_compiled_numbers(tmp_path):
-    """PKM_KED_JIT=0 (a fresh process) runs platform_kernel's source as plain Python: the same
-    scalar operations in the same order as the compiled kernel, so the same outputs to
-    round-off (Sprint Z3: every limb condense-once; polishing: limbs re-condensed per pose)."""
+def test_pure_python_kernels_give_the_compiled_numbers(tmp_path):
+    """PKM_KED_JIT=0 (a fresh process) runs the loop-closure kernel's and platform_kernel's
+    source as plain Python: the same scalar operations in the same order as the compiled
+    kernels, so the same outputs to round-off (Sprint Z3: every limb condense-once; polishing:
+    limbs re-condensed per pose)."""
     import os
     import subprocess
     import sys
@@ -116,7 +117,8 @@ def test_pure_python_platform_kernel_gives_the_compiled_numbers(tmp_path):
         "from pkm_ked.solvers.sweep.core import make_plan, solve_chunk\n"
         "from pkm_ked.topology import load_robot\n"
         "from sweep_helpers import random_ind\n"
-        "assert not platform_kernel.JIT\n"
+        "from pkm_ked.kinematics import kernel\n"
+        "assert not platform_kernel.JIT and not hasattr(kernel._newton_kernel, 'py_func')\n"
         "res = {}\n"
         f"for name in {NAMES!r}:\n"
         f"    robot = load_robot({str(ROBOTS)!r} + '/' + name + '.yaml')\n"

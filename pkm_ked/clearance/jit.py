@@ -1,9 +1,9 @@
 """Optional compilation of the clearance kernels with numba, with a pure-Python fallback.
 
-``@jit(signature)`` compiles a function ahead of its first call (numba ``njit`` with the given
-signature string, cached on disk, the numpy error model so that a division by zero gives inf
-instead of an exception) when numba is installed (the ``fast`` extra) and the environment
-variable ``PKM_KED_JIT`` is not ``0``; otherwise it returns the function unchanged. Both run the
+``@jit(signature)`` compiles a function ahead of its first call (:func:`pkm_ked.jit.jit`: numba
+``njit`` with the given signature string, cached on disk, the numpy error model so that a
+division by zero gives inf instead of an exception) unless the environment variable
+``PKM_KED_JIT`` is ``0``; then it returns the function unchanged. Both run the
 same source, so results agree (to round-off: tests/test_clearance_jit.py).
 
 The signatures of the problem kernels that :func:`.integrate.integrate` calls from compiled code
@@ -14,9 +14,9 @@ contact), the problem's parameter vector ``p`` and the output array written in p
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
+
+from ..jit import ENABLED, jit
 
 __all__ = ["ENABLED", "jit", "is_compiled", "arguments", "output", "RHS", "PENETRATIONS", "OUTPUTS", "JACOBIAN"]
 
@@ -29,24 +29,10 @@ OUTPUTS = RHS
 #: jacobian(t, y, v0, p, J): J[i, j] = ∂y'_i/∂y_j  (n, n)
 JACOBIAN = "void(float64, float64[::1], float64[::1], float64[::1], float64[:, ::1])"
 
-try:
-    if os.environ.get("PKM_KED_JIT", "1") == "0":
-        raise ImportError("disabled by PKM_KED_JIT=0")
-    import numba as _numba
+if ENABLED:
     from numba.core.registry import CPUDispatcher as _Dispatcher
-except ImportError:
-    _numba = None
+else:
     _Dispatcher = ()
-
-#: True when the kernels are compiled
-ENABLED = _numba is not None
-
-
-def jit(signature: str):
-    """Compile with numba for ``signature`` (a numba signature string) if available."""
-    if _numba is None:
-        return lambda f: f
-    return _numba.njit(signature, cache=True, error_model="numpy")
 
 
 def is_compiled(f) -> bool:

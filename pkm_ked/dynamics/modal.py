@@ -36,7 +36,7 @@ try:  # the compiled kernel behind lfilter, without its per-call argument checks
 except ImportError:  # pragma: no cover - another scipy layout: the public function
     _linear_filter = None
 
-from ..clearance.jit import ENABLED as _JIT, jit as _jit
+from ..jit import ENABLED as _JIT, jit as _jit
 from ..errors import ModelError, SolverError
 from .integrators import StepParameters
 

@@ -50,7 +50,7 @@ from types import SimpleNamespace
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from ..clearance.jit import ENABLED as _JIT, jit as _jit
+from ..jit import ENABLED as _JIT, jit as _jit
 from ..errors import ModelError, SolverError
 from .integrators import gen_alpha_parameters, newmark_parameters
 from .modal import ModalPropagator

@@ -17,14 +17,13 @@ pose gets bit-identical results in any chunk.
 
 from __future__ import annotations
 
-import functools
 import math
 import threading
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
+from ..jit import njit
 from ..rotations import euler_matrix
 from ..tolerances import tolerances as _tol
 from .chain import RobotSpec, cached_per_object
@@ -41,10 +40,10 @@ SPRING_CODE = {"parent": 0, "child": 1, "intermediate": 2, "limb": 3}
 _SPRING_FIELD = ("R_parent", "R_child", "R_mid", None)
 _CONV = {"ZXZ": 0, "XYZ": 1}
 
-_jit = functools.partial(numba.njit, cache=True, error_model="numpy")
+_jit = njit(cache=True, error_model="numpy")
 #: the evaluation is inlined into its callers at the Numba IR level (each kernel calls it from
 #: one place): a call passing its ~26 arrays costs ~0.3 us of the ~1 us evaluation
-_jit_inline = functools.partial(numba.njit, cache=True, error_model="numpy", inline="always")
+_jit_inline = njit(cache=True, error_model="numpy", inline="always")
 
 
 @dataclass(frozen=True)

@@ -31,20 +31,11 @@ pose-invariant limb; 1: one row per pose, a re-condensed limb); joint k's is
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 
+from ...jit import ENABLED as JIT, njit  # JIT: whether the kernel is compiled (else PKM_KED_JIT=0)
+
 __all__ = ["platform_solve", "JIT"]
-
-#: whether the kernel is compiled (numba), else plain Python (``PKM_KED_JIT=0``)
-JIT = os.environ.get("PKM_KED_JIT", "1") != "0"
-
-if JIT:
-    from numba import njit
-else:
-    def njit(**_options):
-        return lambda f: f
 
 
 @njit(cache=True, error_model="numpy")
