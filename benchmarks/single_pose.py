@@ -10,7 +10,9 @@ declared coordinate ranges), the mean wall time per pose of
   from the pose and solved per pose (``solve_reference``; the pose itself comes from the
   library and is not counted on the OpenSees side),
 
-and the ratio OpenSees / (``robot.pose`` + ``solve_static``). ``--baseline COMMIT`` also runs
+and the ratio OpenSees / (``robot.pose`` + ``solve_static``). Each time is the best of
+several passes over the same poses; the two sides of the ratio take turns in the same rounds,
+so that a load on the machine weighs on both alike. ``--baseline COMMIT`` also runs
 the same measurement on that commit, checked out in a temporary ``git worktree``, in a
 child process of this run, and prints the library's speed-up against it.
 
@@ -75,6 +77,22 @@ def _per_pose(fn, items, repeat: int = 3) -> float:
     return best
 
 
+def _taking_turns(fns: dict, items: dict, rounds: int = 5) -> dict:
+    """Mean seconds per item of each ``fns[k](item)`` over ``items[k]``, the best of ``rounds``
+    rounds in which the functions take turns (a load that comes and goes then hits them alike:
+    the ratio of two of them is measured in the same moments)."""
+    for k, fn in fns.items():
+        fn(items[k][0])  # warm up
+    best = dict.fromkeys(fns, float("inf"))
+    for _ in range(rounds):
+        for k, fn in fns.items():
+            t = time.perf_counter()
+            for it in items[k]:
+                fn(it)
+            best[k] = min(best[k], (time.perf_counter() - t) / len(items[k]))
+    return best
+
+
 def measure(n: int, with_opensees: bool = True) -> dict:
     """Seconds per pose of each call (see the module doc)."""
     import warnings
@@ -89,11 +107,14 @@ def measure(n: int, with_opensees: bool = True) -> dict:
     t = {"pose": _per_pose(lambda c: robot.pose(**c), coords),
          "solve_static": _per_pose(lambda p: solve_static(robot, p), poses),
          "cartesian_stiffness": _per_pose(lambda p: cartesian_stiffness(robot, p), poses),
-         "modes6": _per_pose(lambda p: modes(robot, p, 6), poses),
-         "pose+solve_static": _per_pose(lambda c: solve_static(robot, robot.pose(**c)), coords)}
+         "modes6": _per_pose(lambda p: modes(robot, p, 6), poses)}
+    both = {"pose+solve_static": lambda c: solve_static(robot, robot.pose(**c))}
+    items = {"pose+solve_static": coords}
     if with_opensees:
         fe = _opensees(ROOT)
-        t["opensees"] = _per_pose(lambda p: fe.solve_reference(robot, p), poses[: max(5, n // 2)], repeat=1)
+        both["opensees"] = lambda p: fe.solve_reference(robot, p)
+        items["opensees"] = poses
+    t.update(_taking_turns(both, items))
     return t
 
 
@@ -120,7 +141,7 @@ def _baseline(commit: str, n: int) -> dict:
 
 def main(argv=None):
     ap = argparse.ArgumentParser()
-    ap.add_argument("--poses", type=int, default=40, help="random poses timed (OpenSees: half of them)")
+    ap.add_argument("--poses", type=int, default=40, help="random poses timed (the same for OpenSees)")
     ap.add_argument("--baseline", default=None, help="a commit to time too (temporary git worktree)")
     args = ap.parse_args(argv)
     print(f"machine: {os.cpu_count()} cores; {ROBOT.name}, {args.poses} random poses (seed 0)")
