@@ -196,11 +196,12 @@ def limb_signature(limb, bl: BatchLimb, i: int) -> np.ndarray:
     R_L = bl.R_limb[i]
     Rt = R_L.T
     pts = (np.concatenate([bl.p_child[i], bl.link_start[i], bl.link_end[i]]) - bl.p_child[i, -1]) @ R_L
-    L = max(float(np.max(np.abs(pts), initial=0.0)), 1e-300)
+    L = max(float(np.abs(pts).max()) if pts.size else 0.0, 1e-300)
     parts = [pts.ravel() / L]
-    for R, sl in ((bl.R_spring[i], slice(0, 3)), (bl.R_spring_rot[i], slice(3, 6))):
-        R = (Rt @ R)[:, None]                                                     # (nj, 1, 3, 3)
-        parts.append(((R * V[:, :, None, sl]) @ np.swapaxes(R, -1, -2)).ravel())  # R diag(v) R^T
+    # the translational then the rotational springs' R diag(v) R^T, both in one pass
+    R = (Rt @ np.concatenate([bl.R_spring[i], bl.R_spring_rot[i]]))[:, None]    # (2 nj, 1, 3, 3)
+    Vs = np.concatenate([V[:, :, None, 0:3], V[:, :, None, 3:6]])
+    parts.append(((R * Vs) @ np.swapaxes(R, -1, -2)).ravel())
     R_link = Rt @ bl.R_link[i]                                                    # (nl, 3, 3)
     parts.append(R_link[elastic].ravel())  # elastic links: their sections' frames
     for n, com, I in rigid:
