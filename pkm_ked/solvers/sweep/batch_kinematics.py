@@ -36,7 +36,7 @@ from ...tolerances import tolerances as _tol
 from ...kinematics import kernel as _kernel
 from ...kinematics.kernel import kernel_spec
 
-__all__ = ["BatchLimb", "BatchPoses", "solve_batch", "pose_from_batch", "rodrigues", "hat_b", "stacked_joint_frames",
+__all__ = ["BatchLimb", "BatchPoses", "solve_batch", "pose_from_batch", "hat_b", "stacked_joint_frames",
            "LIMBS"]
 
 #: a pose is accepted when its max closure residual is below this (m, rad)
@@ -55,24 +55,6 @@ def hat_b(w: np.ndarray) -> np.ndarray:
     H[..., 1, 0], H[..., 1, 2] = w[..., 2], -w[..., 0]
     H[..., 2, 0], H[..., 2, 1] = -w[..., 1], w[..., 0]
     return H
-
-
-def rodrigues(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
-    """Rotations (N, 3, 3) by ``angle`` (N,) about the fixed unit ``axis`` (3,)."""
-    x, y, z = (float(v) for v in axis)
-    c, s = np.cos(angle), np.sin(angle)
-    C = 1.0 - c
-    R = np.empty(angle.shape + (3, 3))
-    R[..., 0, 0] = c + x * x * C
-    R[..., 0, 1] = x * y * C - z * s
-    R[..., 0, 2] = x * z * C + y * s
-    R[..., 1, 0] = y * x * C + z * s
-    R[..., 1, 1] = c + y * y * C
-    R[..., 1, 2] = y * z * C - x * s
-    R[..., 2, 0] = z * x * C - y * s
-    R[..., 2, 1] = z * y * C + x * s
-    R[..., 2, 2] = c + z * z * C
-    return R
 
 
 def _mv(R: np.ndarray, v: np.ndarray) -> np.ndarray:

@@ -74,10 +74,6 @@ class LimbCondensed:
     F_s: np.ndarray | None = None
     Psi: np.ndarray | None = None
 
-    @property
-    def has_recovery(self) -> bool:
-        return self.X_w is not None
-
     def truncated(self, n_modes: int | None) -> "LimbCondensed":
         """The same with only the ``n_modes`` lowest fixed-interface modes (None: all)."""
         if n_modes is None or n_modes >= self.omega2.shape[-1]:
@@ -266,7 +262,7 @@ def condense_batch(K, M, C, Fg, Q, R_L, joints, *, modes: bool, n_modes: int | N
     if modes and nz:
         M_ss, M_si, M_ii, M_is = M[:, s_, s_], M[:, s_, i_], M[:, i_, i_], M[:, i_, s_]
         Mzz = np.where(good[:, None, None], _sym(Zt @ M_ss @ Z), eye_z)
-        Lm, ok_m = _chol_ok(Mzz)
+        _, ok_m = _chol_ok(Mzz)
         if n == 1 and good[0] and not ok_m[0]:
             w2, Phi = _reciprocal_modes(Kzz[0], Mzz[0])
             w2, Phi = w2[None], Phi[None]
