@@ -295,8 +295,12 @@ def single_pose_plan(robot, pose, outputs, n_modes: int = 6, bp: BatchPoses | No
 
 
 def _to_base(R_L: np.ndarray, x_local: np.ndarray) -> np.ndarray:
-    """Limb-frame dof (n_s,) -> base frame: every 3-block rotated by R_L."""
-    return (x_local.reshape(-1, 3) @ R_L.T).ravel()
+    """Limb-frame dof (n_s,) or (n_s, n) (a column per vector) -> base frame: every 3-block
+    rotated by R_L."""
+    if x_local.ndim == 1:
+        return (x_local.reshape(-1, 3) @ R_L.T).ravel()
+    n_s, n = x_local.shape
+    return np.einsum("ij,bjn->bin", R_L, x_local.reshape(n_s // 3, 3, n)).reshape(n_s, n)
 
 
 def recover_limbs(plan, bp, u_ref: np.ndarray, g: np.ndarray):

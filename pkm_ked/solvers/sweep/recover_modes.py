@@ -23,15 +23,9 @@ from ...assembly.dofs import rigid_map
 from ...assembly.synthesis import _limb_bodies
 from ...kinematics.spring_frames import spring_block
 from .core import MASSLESS_MU_REL, _platform_load_mass, cb_reciprocal, solve_posed
-from .recover import LimbPart, single_pose_plan
+from .recover import LimbPart, _to_base, single_pose_plan
 
 __all__ = ["modal_core", "modal_structure"]
-
-
-def _to_base(R_L: np.ndarray, x_local: np.ndarray) -> np.ndarray:
-    """Limb-frame dof (n_s, n) -> base frame: every 3-block of each column rotated by R_L."""
-    n_s, n = x_local.shape
-    return np.einsum("ij,bjn->bin", R_L, x_local.reshape(n_s // 3, 3, n)).reshape(n_s, n)
 
 
 def modal_structure(robot, pose) -> SimpleNamespace:
