@@ -115,3 +115,43 @@ def test_single_pose_near_singular_warns_with_condition_number(z3, monkeypatch):
     monkeypatch.setattr(RC, "_tol", high)
     found = RC.check_robot(z3)
     assert [f.severity for f in found] == ["warning"] and "near a forward (platform) singularity" in found[0].message
+
+
+def _worker_with_recorded_parent(parent: int, shared: str) -> None:
+    """A pool worker's set-up in a forked child whose pool parent was ``parent``."""
+    import os
+    import time
+
+    from pkm_ked.solvers.sweep import executors
+
+    executors._PARENT = parent
+    executors._worker_setup(shared)
+    time.sleep(30)  # a worker waiting for work
+    os._exit(0)
+
+
+@pytest.mark.parametrize("recorded", ["gone", "alive"])
+def test_a_worker_ends_itself_when_its_pools_parent_is_gone(tmp_path, recorded):
+    """A worker compares its parent with the pid its pool's parent had before the fork: when the
+    parent is killed while the worker starts, the worker (already re-parented, so getppid()
+    at its set-up no longer names the dead parent) still notices, removes the shared outputs
+    and exits; while the parent lives, it stays. Simulated by recording another pid than the
+    child's parent (the grandparent) as the pool's parent."""
+    import multiprocessing as mp
+    import os
+
+    shared = tmp_path / "shared"
+    shared.mkdir()
+    parent = os.getppid() if recorded == "gone" else os.getpid()
+    proc = mp.get_context("fork").Process(target=_worker_with_recorded_parent, args=(parent, str(shared)))
+    proc.start()
+    proc.join(10)
+    try:
+        if recorded == "gone":
+            assert proc.exitcode == 1 and not shared.exists()
+        else:
+            assert proc.exitcode is None and shared.exists()
+    finally:
+        if proc.is_alive():
+            proc.kill()
+            proc.join()

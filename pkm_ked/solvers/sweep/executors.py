@@ -77,6 +77,17 @@ def _clamp_workers(workers) -> int:
     return min(n, available_cores())
 
 
+#: in a worker: the pid of the process that started its pool (None elsewhere)
+_PARENT: int | None = None
+
+
+def _started(parent: int, initializer, initargs) -> None:  # pragma: no cover - runs in workers
+    """A pool worker's first step: note its parent's pid, then run the pool's initializer."""
+    global _PARENT
+    _PARENT = parent
+    initializer(*initargs)
+
+
 def _worker_setup(cleanup_dir: str | None = None):  # pragma: no cover - runs in worker processes
     """Every worker: one BLAS thread; SIGINT ignored (the parent handles it and ends the
     workers); a watchdog thread that ends this worker (removing ``cleanup_dir``, the shared
@@ -84,7 +95,9 @@ def _worker_setup(cleanup_dir: str | None = None):  # pragma: no cover - runs in
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not the parent's handler (inherited by fork)
     _limit_threads()
-    parent = os.getppid()
+    # the pid the pool's parent had (:class:`_Pool`), not getppid() now: a parent killed while
+    # this worker was starting has already been replaced by init, and would never be missed
+    parent = os.getppid() if _PARENT is None else _PARENT
 
     def watch():
         while True:
@@ -127,7 +140,8 @@ class _Pool:
     terminates its workers instead of waiting for their chunks."""
 
     def __init__(self, workers: int, initializer, initargs=()):
-        self.ex = ProcessPoolExecutor(max_workers=workers, initializer=initializer, initargs=initargs)
+        self.ex = ProcessPoolExecutor(max_workers=workers, initializer=_started,
+                                      initargs=(os.getpid(), initializer, initargs))
 
     def __enter__(self) -> ProcessPoolExecutor:
         return self.ex
