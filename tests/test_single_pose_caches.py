@@ -54,7 +54,7 @@ def test_stacked_states_are_the_pose_states(name):
     for pose in _poses(robot, 3, 5):
         kept = pose_arrays(robot, pose)
         assert kept is not None
-        gathered = recover._gather(robot, _unstashed(pose))
+        gathered = core.pose_frames(robot, _unstashed(pose))
         for f in ("P", "R_parent", "R_child", "R_t", "R_r", "start", "end", "R_link", "R_limb"):
             np.testing.assert_array_equal(getattr(kept, f), getattr(gathered, f), err_msg=f)
             assert not getattr(kept, f).flags.writeable
@@ -75,11 +75,15 @@ def test_stacked_states_only_for_the_robots_limbs():
 
 @pytest.mark.parametrize("name", ROBOTS)
 def test_single_pose_batch_equals_poses_batch(name):
+    """poses_batch from the stacked states a pose's solve kept equals it from the pose's limb
+    states, and a batch of several poses is their batches of one, row by row."""
     robot = _robot(name)
-    for pose in _poses(robot, 2, 9):
-        for p in (pose, _unstashed(pose)):
-            got = recover._batch_of(robot, p, recover._gather(robot, p))
-            ref = core.poses_batch(robot, [p])
+    poses = _poses(robot, 2, 9)
+    both = core.poses_batch(robot, poses)
+    for k, pose in enumerate(poses):
+        row = core.poses_batch(robot, [pose], [core.pose_frames(robot, pose)], checked=True)
+        for got, ref in ((row, core.poses_batch(robot, [_unstashed(pose)])),
+                         (row, _row_of(both, k))):
             for f in ("ind", "coords", "x", "p_platform", "R_platform", "p_ref", "reached", "residual", "rcond"):
                 np.testing.assert_array_equal(getattr(got, f), getattr(ref, f), err_msg=f)
             for a, b in zip(got.limbs, ref.limbs):
@@ -90,6 +94,18 @@ def test_single_pose_batch_equals_poses_batch(name):
                     assert x.shape == y.shape, f
                     np.testing.assert_array_equal(x, y, err_msg=f)
                     assert x.flags.writeable, f
+
+
+def _row_of(bp, k):
+    """Pose ``k`` of a BatchPoses as a batch of one (its arrays sliced k:k+1)."""
+    import dataclasses
+
+    cut = lambda a: a[k:k + 1]  # noqa: E731
+    limbs = [dataclasses.replace(bl, **{f.name: cut(getattr(bl, f.name)) for f in dataclasses.fields(bl)
+                                         if isinstance(getattr(bl, f.name), np.ndarray)}) for bl in bp.limbs]
+    return dataclasses.replace(bp, limbs=limbs, **{f: cut(getattr(bp, f)) for f in
+                                                    ("ind", "coords", "x", "p_platform", "R_platform", "p_ref",
+                                                     "reached", "residual", "rcond")})
 
 
 @pytest.mark.parametrize("name", ROBOTS)

@@ -43,6 +43,7 @@ import numpy as np
 from ...assembly import assemble, assemble_limb
 from ...assembly.dofs import Body
 from ...errors import KinematicsError, SolverError
+from ...kinematics.state import PoseArrays, pose_arrays
 from ...kinematics.telescopic import telescopic_joints
 from ...model.robot import DIRECTIONS, RigidLink
 from ...model.pose import JointState, LimbState, LinkState
@@ -51,7 +52,7 @@ from .batch_kinematics import BatchLimb, BatchPoses, hat_b, solve_batch, stacked
 from .batch_limbs import FIELDS, LimbCondensed, condense_limb, same_condensed
 from .limits import mark_joint_limits
 
-__all__ = ["SweepPlan", "LimbPlan", "make_plan", "solve_chunk", "solve_poses", "solve_posed", "poses_batch",
+__all__ = ["SweepPlan", "LimbPlan", "make_plan", "solve_chunk", "solve_poses", "solve_posed", "poses_batch", "pose_frames",
            "check_invariance", "limb_signature", "cb_reciprocal",
            "STATUS", "OUTPUTS", "reference_poses"]
 
@@ -587,34 +588,62 @@ def solve_chunk(plan: SweepPlan, ind: np.ndarray) -> dict:
     return solve_posed(plan, bp, status, limit_joint)
 
 
-def poses_batch(robot, poses) -> BatchPoses:
+def pose_frames(robot, pose) -> PoseArrays:
+    """The stacked states (:class:`pkm_ked.kinematics.state.PoseArrays`) of ``pose``: those
+    its solve left, else gathered from its limbs' states (SolverError where a limb's state
+    does not have the robot's joints and links)."""
+    arrays = pose_arrays(robot, pose)
+    if arrays is not None:
+        return arrays
+    states = [pose.limb(limb.name) for limb in robot.limbs]
+    joints, links, jr, lr = [], [], [], []
+    for limb, ls in zip(robot.limbs, states):
+        if len(ls.links) != len(limb.links) or len(ls.joints) != len(limb.joints):
+            raise SolverError(f"limb {limb.name!r}: the pose has {len(ls.joints)} joints and {len(ls.links)} "
+                              f"links, the robot {len(limb.joints)} and {len(limb.links)}")
+        jr.append((len(joints), len(joints) + len(ls.joints)))
+        lr.append((len(links), len(links) + len(ls.links)))
+        joints += ls.joints
+        links += ls.links
+    nj, nl = len(joints), len(links)
+    arr = lambda items, f, shape: np.array([f(x) for x in items], float).reshape(shape)  # noqa: E731
+    return PoseArrays(names=tuple(limb.name for limb in robot.limbs), P=arr(joints, lambda j: j.p_base, (nj, 3)), R_parent=arr(joints, lambda j: j.R_base_parent, (nj, 3, 3)),
+                   R_child=arr(joints, lambda j: j.R_base_child, (nj, 3, 3)),
+                   R_t=arr(joints, lambda j: j.R_base_spring, (nj, 3, 3)),
+                   R_r=arr(joints, lambda j: j.R_base_spring_rot, (nj, 3, 3)),
+                   start=arr(links, lambda k: k.p_base_start, (nl, 3)), end=arr(links, lambda k: k.p_base_end, (nl, 3)),
+                   R_link=arr(links, lambda k: k.R_base_link, (nl, 3, 3)),
+                   R_limb=arr(states, lambda s: s.R_base_limb, (len(states), 3, 3)), joint_range=tuple(jr),
+                   link_range=tuple(lr))
+
+
+def poses_batch(robot, poses, frames: list | None = None, checked: bool = False) -> BatchPoses:
     """The :class:`.batch_kinematics.BatchPoses` of solved single poses (a list of
-    :class:`pkm_ked.pose.Pose`): the frames the core takes, on a leading axis of len(poses);
-    the loop-closure unknowns and joint variables, which the core does not use, are left out
-    (empty)."""
+    :class:`pkm_ked.pose.Pose`): the frames the core takes, on a leading axis of len(poses)
+    (writable copies of each pose's :func:`pose_frames`, or of ``frames``, one per pose, where
+    the caller has them); the loop-closure unknowns and joint variables, which the core does
+    not use, are left out (empty). ``checked``: the poses were checked against the robot
+    (:func:`pkm_ked.assembly.synthesis.check_pose`) by the caller."""
     from ...assembly.synthesis import check_pose
     from ...kinematics.chain import compile_robot
 
-    for pose in poses:
-        check_pose(robot, pose)
-    ps = robot.pose_spec
+    if not checked:
+        for pose in poses:
+            check_pose(robot, pose)
+    frs = [pose_frames(robot, p) for p in poses] if frames is None else frames
     N = len(poses)
-    st = lambda f: np.array([f(p) for p in poses], float)  # noqa: E731
+    P, R_parent, R_child, R_t, R_r, start, end, R_link, R_limb = (
+        np.stack([getattr(fr, f) for fr in frs]) for f in ("P", "R_parent", "R_child", "R_t", "R_r", "start", "end", "R_link", "R_limb"))
     limbs = []
-    for limb in robot.limbs:
-        ls = [p.limb(limb.name) for p in poses]
-        jt = lambda f: np.array([[f(j) for j in s.joints] for s in ls], float)  # noqa: E731
-        lk = lambda f, n: (np.array([[f(k) for k in s.links] for s in ls], float)  # noqa: E731
-                           if limb.links else np.zeros((N, 0) + n))
-        p_child = jt(lambda j: j.p_base)
-        R_spring = jt(lambda j: j.R_base_spring)
+    for li, (limb, (a, b), (c, d)) in enumerate(zip(robot.limbs, frs[0].joint_range, frs[0].link_range)):
+        p_child, R_s = P[:, a:b], R_t[:, a:b]
         limbs.append(BatchLimb(name=limb.name, p_parent=np.full_like(p_child, np.nan), p_child=p_child,
-                               R_parent=jt(lambda j: j.R_base_parent), R_child=jt(lambda j: j.R_base_child),
-                               R_mid=np.full_like(R_spring, np.nan), R_spring=R_spring,
-                               R_spring_rot=jt(lambda j: j.R_base_spring_rot), q=np.zeros((N, 0)),
-                               link_start=lk(lambda k: k.p_base_start, (3,)), link_end=lk(lambda k: k.p_base_end, (3,)),
-                               R_link=lk(lambda k: k.R_base_link, (3, 3)),
-                               R_limb=np.array([s.R_base_limb for s in ls], float)))
+                               R_parent=R_parent[:, a:b], R_child=R_child[:, a:b],
+                               R_mid=np.full_like(R_s, np.nan), R_spring=R_s, R_spring_rot=R_r[:, a:b],
+                               q=np.zeros((N, 0)), link_start=start[:, c:d], link_end=end[:, c:d],
+                               R_link=R_link[:, c:d], R_limb=R_limb[:, li]))
+    ps = robot.pose_spec
+    st = lambda f: np.array([f(p) for p in poses], float)  # noqa: E731
     return BatchPoses(spec=compile_robot(robot), ind=st(lambda p: [p.coords[c.name] for c in ps.independent]),
                       coords=st(lambda p: [p.coords[n] for n in ps.names]), x=np.zeros((N, 0)),
                       p_platform=st(lambda p: p.p_base_platform), R_platform=st(lambda p: p.R_base_platform),

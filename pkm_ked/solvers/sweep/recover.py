@@ -25,13 +25,13 @@ from ...assembly.dofs import NODE_TOL_M
 from ...assembly.synthesis import check_pose
 from ...assembly.tables import JointTable, NodeLayout, coupling_maps, layout_index
 from ...errors import SolverError
-from ...kinematics.chain import cached_per_object, compile_robot
-from ...kinematics.state import PoseArrays, pose_arrays
+from ...kinematics.chain import cached_per_object
+from ...kinematics.state import PoseArrays
 from ...model.robot import ElasticLink, RigidLink
 from ...rotations import cross3, hat
-from .batch_kinematics import BatchLimb, BatchPoses
+from .batch_kinematics import BatchPoses
 from .batch_limbs import condensed_row
-from .core import check_invariance, limb_condensed_at, make_plan, poses_batch, solve_posed
+from .core import check_invariance, limb_condensed_at, make_plan, pose_frames, poses_batch, solve_posed
 
 __all__ = ["PoseStructure", "LimbPart", "pose_structure", "topology", "single_pose_plan", "recover_limbs", "static_core"]
 
@@ -168,59 +168,6 @@ def topology(robot, limb_rows) -> _Topology:
     return top
 
 
-def _gather(robot, pose) -> PoseArrays:
-    """The stacked states (:class:`pkm_ked.kinematics.state.PoseArrays`) of ``pose``: those
-    its solve left, else gathered from its limbs' states (SolverError where a limb's state
-    does not have the robot's joints and links)."""
-    arrays = pose_arrays(robot, pose)
-    if arrays is not None:
-        return arrays
-    states = [pose.limb(limb.name) for limb in robot.limbs]
-    joints, links, jr, lr = [], [], [], []
-    for limb, ls in zip(robot.limbs, states):
-        if len(ls.links) != len(limb.links) or len(ls.joints) != len(limb.joints):
-            raise SolverError(f"limb {limb.name!r}: the pose has {len(ls.joints)} joints and {len(ls.links)} "
-                              f"links, the robot {len(limb.joints)} and {len(limb.links)}")
-        jr.append((len(joints), len(joints) + len(ls.joints)))
-        lr.append((len(links), len(links) + len(ls.links)))
-        joints += ls.joints
-        links += ls.links
-    nj, nl = len(joints), len(links)
-    arr = lambda items, f, shape: np.array([f(x) for x in items], float).reshape(shape)  # noqa: E731
-    return PoseArrays(names=tuple(limb.name for limb in robot.limbs), P=arr(joints, lambda j: j.p_base, (nj, 3)), R_parent=arr(joints, lambda j: j.R_base_parent, (nj, 3, 3)),
-                   R_child=arr(joints, lambda j: j.R_base_child, (nj, 3, 3)),
-                   R_t=arr(joints, lambda j: j.R_base_spring, (nj, 3, 3)),
-                   R_r=arr(joints, lambda j: j.R_base_spring_rot, (nj, 3, 3)),
-                   start=arr(links, lambda k: k.p_base_start, (nl, 3)), end=arr(links, lambda k: k.p_base_end, (nl, 3)),
-                   R_link=arr(links, lambda k: k.R_base_link, (nl, 3, 3)),
-                   R_limb=arr(states, lambda s: s.R_base_limb, (len(states), 3, 3)), joint_range=tuple(jr),
-                   link_range=tuple(lr))
-
-
-def _batch_of(robot, pose, fr: PoseArrays) -> BatchPoses:
-    """The :class:`.batch_kinematics.BatchPoses` of the single ``pose`` (the frames the core
-    takes, as :func:`.core.poses_batch` gives them) from its gathered frames ``fr``."""
-    ps = robot.pose_spec
-    limbs = []
-    # writable copies, as poses_batch's (the pose's own arrays are read-only, another
-    # signature for the compiled kernels that may take them)
-    P, R_parent, R_child, R_t, R_r, start, end, R_link, R_limb = (
-        np.array(a) for a in (fr.P, fr.R_parent, fr.R_child, fr.R_t, fr.R_r, fr.start, fr.end, fr.R_link, fr.R_limb))
-    for li, (limb, (a, b), (c, d)) in enumerate(zip(robot.limbs, fr.joint_range, fr.link_range)):
-        p_child, R_s = P[None, a:b], R_t[None, a:b]
-        limbs.append(BatchLimb(name=limb.name, p_parent=np.full_like(p_child, np.nan), p_child=p_child,
-                               R_parent=R_parent[None, a:b], R_child=R_child[None, a:b],
-                               R_mid=np.full_like(R_s, np.nan), R_spring=R_s, R_spring_rot=R_r[None, a:b],
-                               q=np.zeros((1, 0)), link_start=start[None, c:d], link_end=end[None, c:d],
-                               R_link=R_link[None, c:d], R_limb=R_limb[None, li]))
-    f = lambda v: np.array(v, float)[None]  # noqa: E731
-    return BatchPoses(spec=compile_robot(robot), ind=f([pose.coords[c.name] for c in ps.independent]),
-                      coords=f([pose.coords[n] for n in ps.names]), x=np.zeros((1, 0)),
-                      p_platform=f(pose.p_base_platform), R_platform=f(pose.R_base_platform),
-                      p_ref=f(pose.p_base_reference), reached=np.ones(1, bool),
-                      residual=np.array([pose.closure_residual], float), rcond=np.ones(1), limbs=limbs, messages={})
-
-
 def pose_structure(robot, pose, limb_rows, frames: PoseArrays | None = None) -> PoseStructure:
     """The :class:`PoseStructure` of ``robot`` at ``pose``; ``limb_rows[k]``: the constraint
     rows of limb k (its joints' rigid directions first, in joint and direction order, as
@@ -230,7 +177,7 @@ def pose_structure(robot, pose, limb_rows, frames: PoseArrays | None = None) -> 
     it directly, any other point is carried by a rigid arm from the nearest node). ``frames``:
     the pose's :class:`PoseArrays`, if gathered already."""
     top = topology(robot, limb_rows)
-    fr = _gather(robot, pose) if frames is None else frames
+    fr = pose_frames(robot, pose) if frames is None else frames
     nodes = [np.asarray(pose.p_base_reference, float)[None, :]]
     for n, (_, _, s) in enumerate(top.links):
         start = fr.start[n]
@@ -376,8 +323,8 @@ def static_core(robot, pose, g: np.ndarray, platform_load: np.ndarray | None):
     None). Returns ``(structure, u, multipliers, F)`` in the assembly's order, or None where
     the core refuses (a limb it cannot condense, a stiffness it finds singular)."""
     check_pose(robot, pose)
-    fr = _gather(robot, pose)
-    got = single_pose_plan(robot, pose, ("displacement", "stiffness"), bp=_batch_of(robot, pose, fr))
+    fr = pose_frames(robot, pose)
+    got = single_pose_plan(robot, pose, ("displacement", "stiffness"), bp=poses_batch(robot, [pose], [fr], checked=True))
     if got is None:
         return None
     plan, bp = got
